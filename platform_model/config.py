@@ -1,0 +1,86 @@
+"""Configuration of the platform plant."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+def steps_per(period_s: float, step_s: float, what: str) -> int:
+    """Return ``period_s / step_s`` as an integer, or raise if it is not one.
+
+    Parameters
+    ----------
+    period_s : float
+        The longer period [s].
+    step_s : float
+        The step it must be an integer multiple of [s].
+    what : str
+        Description used in the error message.
+
+    Returns
+    -------
+    int
+        The number of steps in one period.
+    """
+    ratio = period_s / step_s
+    n = round(ratio)
+    if n < 0 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
+        raise ValueError(f"{what} ({period_s} s) must be an integer multiple of {step_s} s")
+    return n
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Settings of the MuJoCo platform plant.
+
+    Parameters
+    ----------
+    physics_timestep_s : float
+        MuJoCo integration step [s]. Default 1 ms (1 kHz physics).
+    control_period_s : float
+        Period at which setpoints arrive and the state is read [s]. Must be an integer
+        multiple of ``physics_timestep_s``. Default 10 ms (100 Hz).
+    transport_delay_s : float
+        Fixed delay between a setpoint and the servos acting on it [s] (the paper's
+        "perfect tracking with a fixed time delay"; here a real servo loop follows it).
+        Must be an integer multiple of ``physics_timestep_s``; 0 disables it. Default
+        20 ms, a typical fieldbus plus drive-interpolation latency.
+    force_margin : float
+        Each actuator's force range is this factor times the force it needs to give its
+        DOF the Table 1 acceleration at neutral (headroom for servo transients) [-].
+    stroke_margin_m : float
+        Extra jack stroke beyond what each DOF's full range alone needs [m].
+    """
+
+    physics_timestep_s: float = 0.001
+    control_period_s: float = 0.01
+    transport_delay_s: float = 0.02
+    force_margin: float = 2.0
+    stroke_margin_m: float = 0.005
+
+    def __post_init__(self) -> None:
+        for name in ("physics_timestep_s", "control_period_s", "force_margin"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"PlantConfig.{name} must be finite and > 0, got {value!r}")
+        for name in ("transport_delay_s", "stroke_margin_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"PlantConfig.{name} must be finite and >= 0, got {value!r}")
+        if self.force_margin < 1.0:
+            raise ValueError("PlantConfig.force_margin must be >= 1 (it scales the Table 1 forces)")
+        if self.control_period_s < self.physics_timestep_s:
+            raise ValueError("PlantConfig.control_period_s must not be shorter than the physics step")
+        self.substeps  # noqa: B018 - validates the integer ratio
+        self.delay_steps  # noqa: B018
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period."""
+        return steps_per(self.control_period_s, self.physics_timestep_s, "control_period_s")
+
+    @property
+    def delay_steps(self) -> int:
+        """Transport delay in physics steps."""
+        return steps_per(self.transport_delay_s, self.physics_timestep_s, "transport_delay_s")

@@ -1,0 +1,199 @@
+"""Kinematics of the rig: DOF pose <-> actuator coordinates.
+
+The surge, sway and yaw drives move one DOF each. Heave, roll and pitch are set by
+the three jacks of the top mechanism: the pivot of the tilt column rises by ``z``
+above its neutral height, the cockpit turns about it by ``R = Ry(pitch) Rx(roll)``
+(relative to the turntable), and each jack's length is the distance from its base
+anchor on the turntable to its top anchor on the cockpit.
+
+A jack's actuator coordinate is its pin-to-pin length [m] (the length of its leg
+tendon in the model); its *extension* is that length minus the neutral length.
+
+The anchor geometry is read from the compiled MuJoCo model (site positions at the
+``home`` keyframe), so the MJCF file is the only description of the geometry.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from platform_model.rig import EYE_SITE, JACKS
+
+
+@dataclass(frozen=True)
+class RigGeometry:
+    """Anchor geometry of the top mechanism, in the turntable frame at neutral.
+
+    Parameters
+    ----------
+    pivot : numpy.ndarray
+        Pivot (universal-joint centre of the tilt column) in the turntable frame, (3,) [m].
+    base_anchors : numpy.ndarray
+        Jack base anchors (universal-joint centres) in the turntable frame, (3, 3) [m],
+        one row per jack in the order of :data:`~platform_model.rig.JACKS`.
+    top_anchors : numpy.ndarray
+        Jack top anchors (ball-joint centres) in the cockpit frame, (3, 3) [m].
+    eye : numpy.ndarray
+        Driver's eye point in the cockpit frame (origin at the pivot), (3,) [m].
+    """
+
+    pivot: np.ndarray
+    base_anchors: np.ndarray
+    top_anchors: np.ndarray
+    eye: np.ndarray
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel) -> "RigGeometry":
+        """Read the anchor geometry from a compiled rig model at its ``home`` keyframe."""
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+        mujoco.mj_kinematics(model, data)
+        turntable = data.body("turntable").xpos.copy()
+        cockpit = data.body("cockpit").xpos.copy()
+        if not np.allclose(data.body("cockpit").xmat, np.eye(3).ravel()):
+            raise ValueError("the home keyframe must be the neutral pose (cockpit level)")
+        base = np.array([data.site(f"{j}_base").xpos - turntable for j in JACKS])
+        top = np.array([data.site(f"{j}_top").xpos - cockpit for j in JACKS])
+        return cls(
+            pivot=cockpit - turntable,
+            base_anchors=base,
+            top_anchors=top,
+            eye=data.site(EYE_SITE).xpos - cockpit,
+        )
+
+
+class RigKinematics:
+    """Inverse kinematics of the rig and its Jacobian.
+
+    Parameters
+    ----------
+    geometry : RigGeometry
+        Anchor geometry of the top mechanism.
+
+    Notes
+    -----
+    A pose is ``(x, y, z, roll, pitch, yaw)`` [m, m, m, rad, rad, rad] in the order of
+    :data:`~platform_model.limits.DOF_NAMES`. Actuator vectors follow
+    :data:`~platform_model.rig.ACTUATORS`: surge [m], sway [m], yaw [rad], then the three
+    jack lengths [m].
+    """
+
+    def __init__(self, geometry: RigGeometry) -> None:
+        self.geometry = geometry
+        offsets = geometry.pivot - geometry.base_anchors
+        self.neutral_lengths = np.linalg.norm(geometry.top_anchors + offsets, axis=1)
+        # Plain floats: the kinematics runs every control period on 3-vectors, where scalar
+        # arithmetic is several times faster than numpy's per-call overhead.
+        self._legs_data = [
+            (tuple(map(float, anchor)), tuple(map(float, offset)))
+            for anchor, offset in zip(geometry.top_anchors, offsets)
+        ]
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel) -> "RigKinematics":
+        """Kinematics of a compiled rig model (geometry read at its ``home`` keyframe)."""
+        return cls(RigGeometry.from_model(model))
+
+    def _legs(self, z: float, roll: float, pitch: float, derivatives: bool = False) -> list[tuple]:
+        """Per jack: length, and with ``derivatives`` d(length)/d(z, roll, pitch).
+
+        The top anchor ``a`` (cockpit frame) sits at ``pivot + (0, 0, z) + Ry(pitch) Rx(roll) a``
+        in the turntable frame; the leg runs from the base anchor to it.
+        """
+        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        out = []
+        for (ax, ay, az), (dx, dy, dz) in self._legs_data:
+            u = cr * ay - sr * az  # (Rx a)_y
+            w = sr * ay + cr * az  # (Rx a)_z
+            lx = cp * ax + sp * w + dx
+            ly = u + dy
+            lz = -sp * ax + cp * w + dz + z
+            length = math.sqrt(lx * lx + ly * ly + lz * lz)
+            if not derivatives:
+                out.append((length,))
+                continue
+            # d(top)/d(roll) = Ry d(Rx)/d(roll) a = (sp u, -w, cp u),
+            # d(top)/d(pitch) = d(Ry)/d(pitch) Rx a = (-sp ax + cp w, 0, -cp ax - sp w)
+            d_roll = ((lx * sp + lz * cp) * u - ly * w) / length
+            d_pitch = (lx * (-sp * ax + cp * w) + lz * (-cp * ax - sp * w)) / length
+            out.append((length, lz / length, d_roll, d_pitch))
+        return out
+
+    def jack_lengths(self, pose: np.ndarray) -> np.ndarray:
+        """Pin-to-pin length of each jack for ``pose``.
+
+        Parameters
+        ----------
+        pose : numpy.ndarray
+            DOF pose, (6,) [m, rad].
+
+        Returns
+        -------
+        numpy.ndarray
+            Jack lengths, (3,) [m], in the order of :data:`~platform_model.rig.JACKS`.
+        """
+        return np.array([leg[0] for leg in self._legs(pose[2], pose[3], pose[4])])
+
+    def jack_extensions(self, pose: np.ndarray) -> np.ndarray:
+        """Extension of each jack from its neutral length for ``pose``.
+
+        Parameters
+        ----------
+        pose : numpy.ndarray
+            DOF pose, (6,) [m, rad].
+
+        Returns
+        -------
+        numpy.ndarray
+            Jack extensions, (3,) [m], in the order of :data:`~platform_model.rig.JACKS`.
+        """
+        return self.jack_lengths(pose) - self.neutral_lengths
+
+    def actuator_positions(self, pose: np.ndarray) -> np.ndarray:
+        """Actuator coordinates that realise ``pose`` (inverse kinematics).
+
+        Parameters
+        ----------
+        pose : numpy.ndarray
+            DOF pose, (6,) [m, rad].
+
+        Returns
+        -------
+        numpy.ndarray
+            Surge [m], sway [m], yaw [rad] and the three jack lengths [m], (6,).
+        """
+        legs = self._legs(pose[2], pose[3], pose[4])
+        return np.array([pose[0], pose[1], pose[5], legs[0][0], legs[1][0], legs[2][0]])
+
+    def jacobian(self, pose: np.ndarray) -> np.ndarray:
+        """Derivative of :meth:`actuator_positions` with respect to the pose.
+
+        Parameters
+        ----------
+        pose : numpy.ndarray
+            DOF pose, (6,) [m, rad].
+
+        Returns
+        -------
+        numpy.ndarray
+            (6, 6) matrix J with ``d(actuators) = J d(pose)``.
+        """
+        jac = np.zeros((6, 6))
+        jac[0, 0] = jac[1, 1] = jac[2, 5] = 1.0
+        jac[3:, 2:5] = [leg[1:] for leg in self._legs(pose[2], pose[3], pose[4], derivatives=True)]
+        return jac
+
+    def stroke_matrix(self) -> np.ndarray:
+        """Linearisation of the jack extensions in (z, roll, pitch) at neutral.
+
+        Returns
+        -------
+        numpy.ndarray
+            (3, 3) matrix G with ``jack_extensions ~= G @ [z, roll, pitch]`` [m per m or rad],
+            rows in the order of :data:`~platform_model.rig.JACKS`.
+        """
+        return self.jacobian(np.zeros(6))[3:, 2:5]

@@ -1,0 +1,189 @@
+"""The platform workspace: Table 1 of the seed paper, in one place.
+
+Every other part of cuebench (the MJCF ranges, the actuator strokes and force
+ranges, the MPC constraints, the safety envelope, the metrics) reads its limits
+from :data:`TABLE_1`. Nothing else in the code base writes these numbers.
+
+Table 1 of Baseggio et al., "A Model-based Motion Cueing strategy for compact
+driving simulation platforms", lists the *range* of each degree of freedom. The
+range is read as the total travel centred on the neutral pose, so "x: 1 m"
+means x in [-0.5, 0.5] m and "roll: 30 deg" means roll in [-15, 15] deg.
+Velocity and acceleration entries are magnitudes (symmetric bounds).
+
+Degrees of freedom and their order (used for every 6-vector "pose" in
+cuebench): ``x, y, z`` [m] are the surge, sway and heave displacements of the
+motion reference point (the pivot of the tilt column) from neutral in the
+ISO 8855 ground frame (x forward, y left, z up); ``roll, pitch, yaw`` [rad] are
+the Z-Y'-X'' (yaw, then pitch, then roll) Tait-Bryan angles of the cockpit
+frame relative to the ground frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+DOF_NAMES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
+"""Names of the six degrees of freedom, in the order of every pose vector."""
+
+TRANSLATIONAL = slice(0, 3)
+"""Index of the translational DOFs (x, y, z) in a pose vector."""
+
+ROTATIONAL = slice(3, 6)
+"""Index of the rotational DOFs (roll, pitch, yaw) in a pose vector."""
+
+
+@dataclass(frozen=True)
+class DofLimit:
+    """Symmetric limits of one degree of freedom about neutral.
+
+    Parameters
+    ----------
+    position : float
+        Half of the total travel [m or rad]; the DOF stays in [-position, position].
+    velocity : float
+        Largest speed magnitude [m/s or rad/s].
+    acceleration : float
+        Largest acceleration magnitude [m/s^2 or rad/s^2].
+    """
+
+    position: float
+    velocity: float
+    acceleration: float
+
+    def __post_init__(self) -> None:
+        for field_name in ("position", "velocity", "acceleration"):
+            value = getattr(self, field_name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"DofLimit.{field_name} must be finite and > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class WorkspaceLimits:
+    """Per-DOF limits of the platform, in the order of :data:`DOF_NAMES`.
+
+    Parameters
+    ----------
+    x, y, z : DofLimit
+        Surge, sway and heave limits [m, m/s, m/s^2].
+    roll, pitch, yaw : DofLimit
+        Roll, pitch and yaw limits [rad, rad/s, rad/s^2].
+    """
+
+    x: DofLimit
+    y: DofLimit
+    z: DofLimit
+    roll: DofLimit
+    pitch: DofLimit
+    yaw: DofLimit
+
+    def dof(self, name: str) -> DofLimit:
+        """Return the limits of the DOF called ``name`` (one of :data:`DOF_NAMES`)."""
+        if name not in DOF_NAMES:
+            raise KeyError(f"unknown DOF {name!r}; expected one of {DOF_NAMES}")
+        return getattr(self, name)
+
+    @property
+    def position(self) -> np.ndarray:
+        """Half travel per DOF, shape (6,) [m, m, m, rad, rad, rad]."""
+        return np.array([self.dof(n).position for n in DOF_NAMES])
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Speed limit per DOF, shape (6,) [m/s or rad/s]."""
+        return np.array([self.dof(n).velocity for n in DOF_NAMES])
+
+    @property
+    def acceleration(self) -> np.ndarray:
+        """Acceleration limit per DOF, shape (6,) [m/s^2 or rad/s^2]."""
+        return np.array([self.dof(n).acceleration for n in DOF_NAMES])
+
+    def scaled(self, factor: float) -> "WorkspaceLimits":
+        """Return a copy with every limit multiplied by ``factor`` (0 < factor <= 1).
+
+        Used to give a controller a margin inside the true workspace.
+        """
+        if not (0.0 < factor <= 1.0):
+            raise ValueError(f"factor must be in (0, 1], got {factor!r}")
+        return WorkspaceLimits(
+            **{
+                n: DofLimit(
+                    self.dof(n).position * factor,
+                    self.dof(n).velocity * factor,
+                    self.dof(n).acceleration * factor,
+                )
+                for n in DOF_NAMES
+            }
+        )
+
+
+def _from_table(rows: dict[str, tuple[float, float, float]], angular: set[str]) -> WorkspaceLimits:
+    """Convert table rows (total range, velocity, acceleration) to :class:`WorkspaceLimits`.
+
+    Angular rows are given in degrees (as printed in the paper) and converted to radians.
+    """
+    limits = {}
+    for name, (total_range, velocity, acceleration) in rows.items():
+        k = math.pi / 180.0 if name in angular else 1.0
+        limits[name] = DofLimit(0.5 * total_range * k, velocity * k, acceleration * k)
+    return WorkspaceLimits(**limits)
+
+
+# Table 1 of the paper exactly as printed: total range, velocity, acceleration.
+# Units: m, m/s, m/s^2 for x, y, z; deg, deg/s, deg/s^2 for roll, pitch, yaw.
+_TABLE_1_AS_PRINTED: dict[str, tuple[float, float, float]] = {
+    "x": (1.0, 1.3, 3.3),
+    "y": (1.0, 1.3, 3.6),
+    "z": (0.3, 0.9, 4.9),
+    "roll": (30.0, 112.0, 600.0),
+    "pitch": (24.0, 61.0, 600.0),
+    "yaw": (50.0, 61.0, 240.0),
+}
+
+TABLE_1: WorkspaceLimits = _from_table(_TABLE_1_AS_PRINTED, angular={"roll", "pitch", "yaw"})
+"""The platform workspace of the paper's Table 1, in SI units and radians."""
+
+
+@dataclass(frozen=True)
+class CoupledLimit:
+    """Linear limits that couple several DOFs: ``|matrix @ pose| <= bound`` row by row.
+
+    The jack strokes of the top mechanism couple heave, roll and pitch: each DOF can use
+    its full Table 1 range alone, but not all of them at once. :mod:`platform_model.build`
+    derives this limit from the rig geometry (the linearisation of the jack lengths at
+    neutral); controllers read it as plain data, without knowing the mechanism.
+
+    Parameters
+    ----------
+    names : tuple of str
+        Name of each row (e.g. the jack it limits).
+    matrix : tuple of tuple of float
+        Row ``i`` maps a pose (6,) [m, rad] to the limited quantity [m].
+    bound : tuple of float
+        Largest magnitude of each limited quantity [m].
+    """
+
+    names: tuple[str, ...]
+    matrix: tuple[tuple[float, ...], ...]
+    bound: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        rows = len(self.names)
+        if len(self.matrix) != rows or len(self.bound) != rows:
+            raise ValueError("CoupledLimit needs one matrix row and one bound per name")
+        if any(len(row) != len(DOF_NAMES) for row in self.matrix):
+            raise ValueError(f"each CoupledLimit row needs {len(DOF_NAMES)} entries (one per DOF)")
+        if not all(math.isfinite(b) and b > 0.0 for b in self.bound):
+            raise ValueError("CoupledLimit bounds must be finite and > 0")
+
+    @property
+    def matrix_array(self) -> np.ndarray:
+        """The matrix as an array, (rows, 6)."""
+        return np.array(self.matrix, dtype=float)
+
+    @property
+    def bound_array(self) -> np.ndarray:
+        """The bounds as an array, (rows,) [m]."""
+        return np.array(self.bound, dtype=float)

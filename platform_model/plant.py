@@ -1,0 +1,219 @@
+"""The platform plant: the MuJoCo rig driven by position servos, one control period at a time.
+
+Usage, as the closed loop in :mod:`scenarios.runner` does it::
+
+    plant = PlatformPlant(PlantConfig())
+    state = plant.reset()
+    for k in range(n):
+        report = plant.command(pose_setpoint, pose_rate)   # clamped, reported
+        state = plant.step()                               # 10 x 1 ms of physics
+
+Conventions: SI units and radians; ISO 8855 axes (x forward, y left, z up); poses are
+``(x, y, z, roll, pitch, yaw)`` with Z-Y'-X'' Euler angles (yaw, then pitch, then roll);
+the eye-point accelerometer reads the specific force ``f = a - g`` in the cockpit frame,
+so it reads ``f_z = +9.81`` at rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from platform_model.build import RigDesign, build_model
+from platform_model.config import PlantConfig
+from platform_model.kinematics import RigKinematics
+from platform_model.limits import TABLE_1, WorkspaceLimits
+from platform_model.rig import ACTUATORS, DOF_JOINTS, MOVING_BODIES, SENSORS
+from platform_model.workspace import ClampReport, WorkspaceClamp
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """Measured state of the platform at the end of a control period.
+
+    Parameters
+    ----------
+    time_s : float
+        Simulated time [s].
+    pose : numpy.ndarray
+        DOF pose (x, y, z, roll, pitch, yaw), (6,) [m, rad], from the joint encoders.
+    velocity : numpy.ndarray
+        Pose rates, (6,) [m/s, rad/s] (the Euler-angle rates for the angles).
+    acceleration : numpy.ndarray
+        Pose accelerations, (6,) [m/s^2, rad/s^2].
+    actuator_position : numpy.ndarray
+        Actuator coordinates (surge, sway [m], yaw [rad], jack extensions [m]), (6,).
+    actuator_force : numpy.ndarray
+        Actuator forces, (6,) [N or N m].
+    eye_specific_force : numpy.ndarray
+        Accelerometer at the eye point, cockpit frame, (3,) [m/s^2]; +9.81 on z at rest.
+    eye_angular_velocity : numpy.ndarray
+        Gyro at the eye point, cockpit frame, (3,) [rad/s].
+    eye_orientation : numpy.ndarray
+        Cockpit orientation in the ground frame, quaternion (w, x, y, z), (4,).
+    """
+
+    time_s: float
+    pose: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    actuator_position: np.ndarray
+    actuator_force: np.ndarray
+    eye_specific_force: np.ndarray
+    eye_angular_velocity: np.ndarray
+    eye_orientation: np.ndarray
+
+
+def _hermite_basis(substeps: int) -> np.ndarray:
+    """Cubic Hermite basis at the ends of the physics substeps of one period, (substeps, 4)."""
+    tau = np.arange(1, substeps + 1) / substeps
+    return np.stack(
+        [
+            2 * tau**3 - 3 * tau**2 + 1,  # q0
+            tau**3 - 2 * tau**2 + tau,  # T * v0
+            -2 * tau**3 + 3 * tau**2,  # q1
+            tau**3 - tau**2,  # T * v1
+        ],
+        axis=1,
+    )
+
+
+class PlatformPlant:
+    """The MuJoCo rig with its servos, advanced one control period at a time.
+
+    Parameters
+    ----------
+    config : PlantConfig
+        Physics step, control period, transport delay, margins.
+    limits : WorkspaceLimits
+        Workspace (Table 1 by default).
+
+    Notes
+    -----
+    A pose setpoint is turned into actuator targets by inverse kinematics. Within a
+    control period the servo targets are interpolated between the previous and the new
+    actuator targets at every physics step: a cubic Hermite curve when the pose rate at
+    the end of the period is given (velocity continuous across periods), else a straight
+    line. The transport delay is MuJoCo's own actuator delay.
+    """
+
+    def __init__(self, config: PlantConfig = PlantConfig(), limits: WorkspaceLimits = TABLE_1) -> None:
+        self.config = config
+        self.limits = limits
+        self.model, self.design = build_model(config, limits)
+        self.data = mujoco.MjData(self.model)
+        self.kinematics = RigKinematics(self.design.geometry)
+        self.workspace = WorkspaceClamp(limits, self.kinematics, self.design.half_stroke_m)
+        model = self.model
+        self._home = model.key("home").id
+        self._qpos = np.array([model.joint(j).qposadr[0] for j in DOF_JOINTS.values()])
+        self._dof = np.array([model.joint(j).dofadr[0] for j in DOF_JOINTS.values()])
+        self._actuators = np.array([model.actuator(a).id for a in ACTUATORS])
+        self._ctrl_low = model.actuator_ctrlrange[self._actuators, 0].copy()
+        self._ctrl_high = model.actuator_ctrlrange[self._actuators, 1].copy()
+        self._sensor = {
+            key: slice(model.sensor(name).adr[0], model.sensor(name).adr[0] + model.sensor(name).dim[0])
+            for key, name in SENSORS.items()
+        }
+        self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
+        self._substeps = config.substeps
+        self._basis = _hermite_basis(self._substeps)
+        self._targets = np.zeros((self._substeps, len(ACTUATORS)))
+        self._last_target = np.zeros(len(ACTUATORS))
+        self._last_rate = np.zeros(len(ACTUATORS))
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period."""
+        return self._substeps
+
+    def reset(self) -> PlantState:
+        """Put the rig at rest in its neutral ``home`` pose and return the measured state."""
+        model, data = self.model, self.data
+        mujoco.mj_resetDataKeyframe(model, data, self._home)
+        for actuator in self._actuators:
+            samples = model.actuator_history[actuator, 0]
+            if samples:  # the delay line starts full of the neutral setpoint
+                mujoco.mj_initCtrlHistory(model, data, actuator, None, np.full((samples, 1), data.ctrl[actuator]))
+        mujoco.mj_forward(model, data)
+        self._last_target = self.data.ctrl[self._actuators].copy()
+        self._last_rate = np.zeros(len(ACTUATORS))
+        self._targets[:] = self._last_target
+        return self.state
+
+    def command(self, pose: np.ndarray, pose_rate: np.ndarray | None = None) -> ClampReport:
+        """Set the pose setpoint for the end of the next control period.
+
+        Parameters
+        ----------
+        pose : numpy.ndarray
+            Pose setpoint (x, y, z, roll, pitch, yaw), (6,) [m, rad].
+        pose_rate : numpy.ndarray, optional
+            Pose rate at the end of the period, (6,) [m/s, rad/s]. When given, the servo
+            targets follow a cubic Hermite curve; otherwise a straight line.
+
+        Returns
+        -------
+        ClampReport
+            What the workspace clamp changed (the plant never passes an out-of-range
+            target to the servos silently).
+        """
+        report = self.workspace.clamp(pose)
+        target = self.kinematics.actuator_positions(report.applied)
+        period = self.config.control_period_s
+        if pose_rate is None:
+            rate = (target - self._last_target) / period
+            start_rate = rate
+        else:
+            pose_rate = np.asarray(pose_rate, dtype=float)
+            if pose_rate.shape != (6,) or not np.all(np.isfinite(pose_rate)):
+                raise ValueError(f"pose rate must be a finite 6-vector, got {pose_rate!r}")
+            pose_rate = np.where(report.position_clamped, 0.0, pose_rate)
+            rate = self.kinematics.jacobian(report.applied) @ pose_rate
+            start_rate = self._last_rate
+        knots = np.stack([self._last_target, period * start_rate, target, period * rate])
+        np.clip(self._basis @ knots, self._ctrl_low, self._ctrl_high, out=self._targets)
+        self._last_target = target
+        self._last_rate = rate
+        return report
+
+    def step(self) -> PlantState:
+        """Advance the physics by one control period and return the measured state."""
+        model, data, ctrl = self.model, self.data, self.data.ctrl
+        for target in self._targets:
+            ctrl[self._actuators] = target
+            mujoco.mj_step(model, data)
+        self._targets[:] = self._last_target  # hold if no new command arrives
+        mujoco.mj_forward(model, data)  # sensors and accelerations of the final state
+        return self.state
+
+    @property
+    def state(self) -> PlantState:
+        """Measured state now."""
+        data = self.data
+        sensor = data.sensordata
+        return PlantState(
+            time_s=float(data.time),
+            pose=data.qpos[self._qpos].copy(),
+            velocity=data.qvel[self._dof].copy(),
+            acceleration=data.qacc[self._dof].copy(),
+            actuator_position=data.actuator_length[self._actuators].copy(),
+            actuator_force=data.actuator_force[self._actuators].copy(),
+            eye_specific_force=sensor[self._sensor["specific_force"]].copy(),
+            eye_angular_velocity=sensor[self._sensor["angular_velocity"]].copy(),
+            eye_orientation=sensor[self._sensor["orientation"]].copy(),
+        )
+
+    def body_frames(self) -> tuple[np.ndarray, np.ndarray]:
+        """Ground-frame poses of the moving bodies of :data:`~platform_model.rig.MOVING_BODIES`.
+
+        Returns
+        -------
+        position : numpy.ndarray
+            Body origins, (n, 3) [m].
+        quaternion : numpy.ndarray
+            Body orientations (w, x, y, z), (n, 4).
+        """
+        return self.data.xpos[self._bodies].copy(), self.data.xquat[self._bodies].copy()

@@ -1,0 +1,119 @@
+"""The plant's own guard: a pose setpoint outside the workspace is clamped, and says so.
+
+This is the last line of defence inside the plant (the servos never receive a target
+outside the joint ranges or jack strokes). Rate and acceleration limiting, and the
+fault handling, belong to the safety envelope in front of the plant
+(:mod:`scenarios.envelope`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from platform_model.kinematics import RigKinematics
+from platform_model.limits import DOF_NAMES, WorkspaceLimits
+
+_COLUMN = slice(2, 5)  # z, roll, pitch: the DOFs the jack strokes couple
+
+
+@dataclass(frozen=True)
+class ClampReport:
+    """What the workspace clamp did to one pose setpoint.
+
+    Parameters
+    ----------
+    requested : numpy.ndarray
+        The pose asked for, (6,) [m, rad].
+    applied : numpy.ndarray
+        The pose passed on to the servos, (6,) [m, rad].
+    position_clamped : numpy.ndarray
+        Per DOF, whether its Table 1 position range clipped it, (6,) bool.
+    stroke_clamped : bool
+        Whether heave, roll and pitch were scaled back to keep every jack inside its stroke.
+    """
+
+    requested: np.ndarray
+    applied: np.ndarray
+    position_clamped: np.ndarray
+    stroke_clamped: bool
+
+    @property
+    def clamped(self) -> bool:
+        """True when the applied pose differs from the requested one."""
+        return bool(self.stroke_clamped or self.position_clamped.any())
+
+    def describe(self) -> str:
+        """One line naming what was clamped (empty when nothing was)."""
+        parts = [
+            f"{DOF_NAMES[i]} {self.requested[i]:+.4f} -> {self.applied[i]:+.4f}"
+            for i in np.flatnonzero(self.position_clamped)
+        ]
+        if self.stroke_clamped:
+            parts.append("heave/roll/pitch scaled back to the jack strokes")
+        return "; ".join(parts)
+
+
+class WorkspaceClamp:
+    """Clamp pose setpoints to the Table 1 position ranges and to the jack strokes.
+
+    Parameters
+    ----------
+    limits : WorkspaceLimits
+        Per-DOF position ranges.
+    kinematics : RigKinematics
+        Inverse kinematics of the rig (for the jack extensions).
+    half_stroke_m : float
+        Jack extension limit about neutral [m].
+    """
+
+    def __init__(self, limits: WorkspaceLimits, kinematics: RigKinematics, half_stroke_m: float) -> None:
+        self._bound = limits.position
+        self._kinematics = kinematics
+        self._half_stroke = half_stroke_m
+
+    def within_strokes(self, pose: np.ndarray) -> bool:
+        """True when every jack extension for ``pose`` is inside its stroke."""
+        return bool(np.all(np.abs(self._kinematics.jack_extensions(pose)) <= self._half_stroke))
+
+    def clamp(self, pose: np.ndarray) -> ClampReport:
+        """Clamp one pose setpoint.
+
+        Positions are clipped per DOF to Table 1. If a jack would then leave its stroke,
+        the heave, roll and pitch part of the pose is scaled toward neutral (direction
+        kept) by bisection until every jack is inside its stroke.
+
+        Parameters
+        ----------
+        pose : numpy.ndarray
+            Requested pose, (6,) [m, rad]. Must be finite.
+
+        Returns
+        -------
+        ClampReport
+            The applied pose and what was clamped.
+
+        Raises
+        ------
+        ValueError
+            If the pose is not a finite 6-vector (the plant never guesses a target).
+        """
+        requested = np.asarray(pose, dtype=float)
+        if requested.shape != (6,) or not np.all(np.isfinite(requested)):
+            raise ValueError(f"pose setpoint must be a finite 6-vector, got {requested!r}")
+        applied = np.clip(requested, -self._bound, self._bound)
+        position_clamped = applied != requested
+        stroke_clamped = not self.within_strokes(applied)
+        if stroke_clamped:
+            column = applied[_COLUMN].copy()
+            low, high = 0.0, 1.0
+            for _ in range(24):  # resolves the scale to 6e-8
+                mid = 0.5 * (low + high)
+                applied[_COLUMN] = mid * column
+                if self.within_strokes(applied):
+                    low = mid
+                else:
+                    high = mid
+            applied[_COLUMN] = low * column
+        return ClampReport(requested.copy(), applied, position_clamped, stroke_clamped)

@@ -1,0 +1,177 @@
+import math
+
+import numpy as np
+import pytest
+
+from platform_model.config import PlantConfig
+from platform_model.limits import DOF_NAMES, TABLE_1
+from platform_model.plant import PlatformPlant
+from platform_model.response import sine_response
+
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def plant():
+    return PlatformPlant()
+
+
+def hold(plant, pose, seconds):
+    state = plant.state
+    for _ in range(int(round(seconds / plant.config.control_period_s))):
+        plant.command(pose)
+        state = plant.step()
+    return state
+
+
+def test_holds_neutral_for_ten_seconds(plant):
+    plant.reset()
+    worst = np.zeros(6)
+    for _ in range(1000):
+        plant.command(np.zeros(6))
+        state = plant.step()
+        worst = np.maximum(worst, np.abs(state.pose))
+    assert state.time_s == pytest.approx(10.0)
+    assert np.all(worst[:3] < 1e-3)
+    assert np.all(np.degrees(worst[3:]) < 0.05)
+
+
+def test_rest_reads_one_g_up(plant):
+    state = plant.reset()
+    np.testing.assert_allclose(state.eye_specific_force, [0.0, 0.0, G], atol=1e-9)
+    np.testing.assert_allclose(state.eye_angular_velocity, 0.0, atol=1e-12)
+
+
+def move(plant, pose, seconds):
+    """Minimum-jerk move from neutral to ``pose`` (well inside the Table 1 rates), then hold."""
+    period = plant.config.control_period_s
+    steps = int(round(seconds / period))
+    for k in range(1, steps + 1):
+        tau = k / steps
+        shape = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+        slope = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / seconds
+        plant.command(shape * pose, slope * pose)
+        plant.step()
+    return hold(plant, pose, 0.5)
+
+
+def test_reaches_random_reachable_poses(plant):
+    rng = np.random.default_rng(2026)
+    reached = 0
+    while reached < 20:
+        pose = rng.uniform(-0.9, 0.9, 6) * TABLE_1.position
+        if not plant.workspace.within_strokes(pose):
+            continue  # not reachable: the jack strokes forbid this combination
+        plant.reset()
+        state = move(plant, pose, 2.0)
+        assert np.all(np.abs(state.pose[:3] - pose[:3]) < 1e-3)
+        assert np.all(np.degrees(np.abs(state.pose[3:] - pose[3:])) < 0.1)
+        reached += 1
+
+
+@pytest.mark.parametrize("angle_deg", [-6.0, 4.0])
+def test_static_pitch_shows_as_minus_g_sin_theta_on_x(plant, angle_deg):
+    plant.reset()
+    pose = np.zeros(6)
+    pose[DOF_NAMES.index("pitch")] = math.radians(angle_deg)
+    state = hold(plant, pose, 2.0)
+    theta = state.pose[4]
+    # ISO 8855: positive pitch is nose-down; nose-up (theta < 0) pushes the driver into the
+    # seat back, the same specific force as a forward acceleration: f_x = -g sin(theta).
+    assert state.eye_specific_force[0] == pytest.approx(-G * math.sin(theta), abs=2e-3)
+    assert state.eye_specific_force[2] == pytest.approx(G * math.cos(theta), abs=2e-3)
+    if angle_deg < 0:
+        assert state.eye_specific_force[0] > 0
+
+
+@pytest.mark.parametrize("angle_deg", [-8.0, 5.0])
+def test_static_roll_shows_as_g_sin_phi_on_y(plant, angle_deg):
+    plant.reset()
+    pose = np.zeros(6)
+    pose[DOF_NAMES.index("roll")] = math.radians(angle_deg)
+    state = hold(plant, pose, 2.0)
+    phi = state.pose[3]
+    # positive roll (left side up) gives the lateral specific force of a left turn: f_y = g sin(phi)
+    assert state.eye_specific_force[1] == pytest.approx(G * math.sin(phi), abs=2e-3)
+    assert np.sign(state.eye_specific_force[1]) == np.sign(angle_deg)
+
+
+@pytest.mark.parametrize("dof", DOF_NAMES)
+def test_out_of_range_setpoint_is_clamped_and_reported(plant, dof):
+    plant.reset()
+    i = DOF_NAMES.index(dof)
+    pose = np.zeros(6)
+    pose[i] = 1.5 * TABLE_1.position[i]
+    report = plant.command(pose)
+    assert report.clamped and report.position_clamped[i]
+    assert report.applied[i] == pytest.approx(TABLE_1.position[i])
+    assert dof in report.describe()
+    state = hold(plant, pose, 2.0)
+    assert abs(state.pose[i]) <= TABLE_1.position[i] * (1 + 1e-3)
+
+
+def test_stroke_combination_is_clamped_and_reported(plant):
+    plant.reset()
+    pose = np.zeros(6)
+    pose[2:5] = [TABLE_1.z.position, TABLE_1.roll.position, -TABLE_1.pitch.position]
+    report = plant.command(pose)
+    assert report.stroke_clamped and not report.position_clamped.any()
+    assert plant.workspace.within_strokes(report.applied)
+    direction = report.applied[2:5] / pose[2:5]
+    np.testing.assert_allclose(direction, direction[0])  # scaled toward neutral, direction kept
+    hold(plant, pose, 1.0)
+    ext = plant.kinematics.jack_extensions(plant.state.pose)
+    assert np.all(np.abs(ext) <= plant.design.half_stroke_m + 1e-4)
+
+
+@pytest.mark.parametrize("dof", DOF_NAMES)
+def test_model_enforces_position_range_against_external_force(plant, dof):
+    """Even with the servos overpowered, the joint end stops keep each DOF in its range."""
+    plant.reset()
+    i = DOF_NAMES.index(dof)
+    data = plant.data
+    joint = plant.model.joint(list(__import__("platform_model.rig", fromlist=["DOF_JOINTS"]).DOF_JOINTS.values())[i])
+    # push hard beyond the limit: 5x the servo's force range
+    force = 5.0 * plant.design.force_range.max() * (1 if dof in ("x", "y", "z") else 1.0)
+    data.qfrc_applied[joint.dofadr[0]] = force
+    state = hold(plant, np.zeros(6), 1.0)
+    data.qfrc_applied[:] = 0.0
+    assert state.pose[i] <= TABLE_1.position[i] * 1.02
+
+
+def test_non_finite_setpoint_is_refused(plant):
+    plant.reset()
+    with pytest.raises(ValueError):
+        plant.command(np.array([0.0, np.nan, 0, 0, 0, 0]))
+    with pytest.raises(ValueError):
+        plant.command(np.zeros(6), np.full(6, np.inf))
+
+
+def test_control_period_must_be_a_multiple_of_the_physics_step():
+    with pytest.raises(ValueError, match="integer multiple"):
+        PlantConfig(physics_timestep_s=0.001, control_period_s=0.0105)
+    with pytest.raises(ValueError, match="integer multiple"):
+        PlantConfig(transport_delay_s=0.0015)
+    assert PlantConfig().substeps == 10
+
+
+def test_transport_delay_holds_back_the_response():
+    plant = PlatformPlant(PlantConfig(transport_delay_s=0.03))
+    plant.reset()
+    pose = np.zeros(6)
+    pose[0] = 0.05
+    moved_at = None
+    for k in range(10):
+        plant.command(pose)
+        state = plant.step()
+        if moved_at is None and abs(state.pose[0]) > 1e-6:
+            moved_at = state.time_s
+    # the linear ramp of the first period starts at t = 0; the servo sees it 30 ms later
+    assert moved_at == pytest.approx(0.04, abs=1e-9)
+
+
+@pytest.mark.parametrize("dof", DOF_NAMES)
+def test_tracks_a_2_hz_sine_within_5_percent_and_15_degrees(plant, dof):
+    response = sine_response(plant, dof, 2.0)
+    assert abs(response.gain - 1.0) <= 0.05
+    assert 0.0 <= response.phase_deg <= 15.0
