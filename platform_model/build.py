@@ -167,7 +167,11 @@ def build_spec(
         actuator.forcerange = [-forces[k], forces[k]]
         actuator.forcelimited = on
         if delay_steps:
-            actuator.delay = delay_steps * config.physics_timestep_s
+            # The history is read by time: half a step short of the delay keeps the
+            # zero-order-hold read on the right sample despite round-off in data.time
+            # (reading exactly on a sample boundary sometimes took the neighbour, a 1 ms
+            # jump in the delayed setpoint: kilonewton force spikes).
+            actuator.delay = (delay_steps - 0.5) * config.physics_timestep_s
             actuator.nsample = delay_steps + 2
     design = RigDesign(limits=limits, geometry=geometry, half_stroke_m=half_stroke, force_range=forces)
     return spec, design

@@ -187,3 +187,80 @@ class CoupledLimit:
     def bound_array(self) -> np.ndarray:
         """The bounds as an array, (rows,) [m]."""
         return np.array(self.bound, dtype=float)
+
+
+@dataclass(frozen=True)
+class ReferenceWorkspace:
+    """The workspace in the coordinates a cueing algorithm plans in (linearised at neutral).
+
+    Algorithms plan the motion of a *motion reference point* (normally the driver's eye),
+    not of the platform's joints. Table 1 limits the joints; seen from the reference point
+    they become linear rows that mix DOFs (for example the surge carriage moves the eye
+    *and* pitching moves it). :mod:`platform_model.reference_point` derives them from the
+    rig geometry; controllers read them as plain data.
+
+    Parameters
+    ----------
+    pose : CoupledLimit
+        Rows over the reference-point pose (x, y, z [m], roll, pitch, yaw [rad]): the DOF
+        positions and the jack strokes, ``|row @ pose| <= bound``.
+    acceleration : CoupledLimit
+        Rows over ``(a_x, a_y, a_z, alpha_x, alpha_y, alpha_z)``: the reference point's
+        translational acceleration [m/s^2] and the angular acceleration [rad/s^2]; they give
+        the DOF accelerations of the translational axes.
+    velocity : tuple of 3 float
+        Bounds of the reference point's translational velocity [m/s].
+    angular_velocity : tuple of 3 float
+        Bounds of the roll, pitch, yaw rates [rad/s].
+    angular_acceleration : tuple of 3 float
+        Bounds of the roll, pitch, yaw accelerations [rad/s^2].
+    """
+
+    pose: CoupledLimit
+    acceleration: CoupledLimit
+    velocity: tuple[float, ...]
+    angular_velocity: tuple[float, ...]
+    angular_acceleration: tuple[float, ...]
+
+    @classmethod
+    def linearised(
+        cls, limits: WorkspaceLimits, dof_map: np.ndarray | None = None, dof_rows: CoupledLimit | None = None
+    ) -> "ReferenceWorkspace":
+        """Table 1 (and extra DOF rows) seen from a reference point, to first order.
+
+        Parameters
+        ----------
+        limits : WorkspaceLimits
+            Limits of the DOFs.
+        dof_map : numpy.ndarray, optional
+            (6, 6) matrix T with ``dof_pose ~= T @ reference_pose``, which also maps the
+            reference point's ``(a, alpha)`` to the DOF accelerations. Identity (the
+            reference point at the pivot) by default.
+        dof_rows : CoupledLimit, optional
+            Extra rows over the DOF pose (the jack strokes).
+
+        Returns
+        -------
+        ReferenceWorkspace
+            The workspace in reference-point coordinates.
+        """
+        t = np.eye(len(DOF_NAMES)) if dof_map is None else np.asarray(dof_map, dtype=float)
+        rows = [tuple(float(v) for v in row) for row in t]
+        names = list(DOF_NAMES)
+        bound = [float(b) for b in limits.position]
+        if dof_rows is not None:
+            rows += [tuple(float(v) for v in row) for row in dof_rows.matrix_array @ t]
+            names += list(dof_rows.names)
+            bound += list(dof_rows.bound)
+        acceleration = CoupledLimit(
+            names=("a_x", "a_y", "a_z"),
+            matrix=tuple(tuple(float(v) for v in row) for row in t[:3]),
+            bound=tuple(float(b) for b in limits.acceleration[:3]),
+        )
+        return cls(
+            pose=CoupledLimit(tuple(names), tuple(rows), tuple(bound)),
+            acceleration=acceleration,
+            velocity=tuple(float(v) for v in limits.velocity[:3]),
+            angular_velocity=tuple(float(v) for v in limits.velocity[3:]),
+            angular_acceleration=tuple(float(v) for v in limits.acceleration[3:]),
+        )

@@ -74,7 +74,8 @@ def test_servo_gains_in_the_mjcf_follow_the_documented_rule(built):
 def test_transport_delay_is_the_configured_one():
     model, _ = build_model(PlantConfig(transport_delay_s=0.03))
     for actuator in ACTUATORS:
-        assert model.actuator_delay[model.actuator(actuator).id] == pytest.approx(0.03)
+        # read half a step early so that round-off in the time never picks the neighbour sample
+        assert model.actuator_delay[model.actuator(actuator).id] == pytest.approx(0.03 - 0.0005)
     model, _ = build_model(PlantConfig(transport_delay_s=0.0))
     assert np.all(model.actuator_delay == 0.0)
 

@@ -170,6 +170,31 @@ def test_transport_delay_holds_back_the_response():
     assert moved_at == pytest.approx(0.04, abs=1e-9)
 
 
+def test_smooth_motion_gives_smooth_forces_for_a_long_time(plant):
+    """A slow sine on surge for a minute: the force follows m a, without spikes.
+
+    (Regression: the delay line once took a neighbour sample now and then because of
+    round-off in the simulation time, a 1 ms jump that made a 3 kN spike.)
+    """
+    plant.reset()
+    period, amplitude, w = plant.config.control_period_s, 0.2, 1.0
+    mass = 813.0  # everything above the surge rails
+    worst_force_error, worst_jump, last_fx = 0.0, 0.0, None
+    for k in range(1, 6001):
+        t = k * period
+        pose, rate = np.zeros(6), np.zeros(6)
+        pose[0], rate[0] = amplitude * np.sin(w * t), amplitude * w * np.cos(w * t)
+        plant.command(pose, rate)
+        state = plant.step()
+        if t > 1.0:
+            expected = -mass * amplitude * w**2 * np.sin(w * state.time_s)
+            worst_force_error = max(worst_force_error, abs(state.actuator_force[0] - expected))
+            worst_jump = max(worst_jump, abs(state.eye_specific_force[0] - last_fx))
+        last_fx = state.eye_specific_force[0]
+    assert worst_force_error < 60.0  # the servo adds only its small lag force, never a spike
+    assert worst_jump < 0.01
+
+
 @pytest.mark.parametrize("dof", DOF_NAMES)
 def test_tracks_a_2_hz_sine_within_5_percent_and_15_degrees(plant, dof):
     response = sine_response(plant, dof, 2.0)

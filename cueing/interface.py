@@ -1,0 +1,114 @@
+"""The one interface every cueing algorithm implements, and the data it exchanges.
+
+The closed loop (see :mod:`scenarios.runner`) calls, once per control period::
+
+    command = algorithm.make_step(reference, feedback)
+
+``reference`` carries the (scaled) vehicle motion the driver should feel; ``feedback``
+the measured platform state; ``command`` the pose setpoint for the end of the period.
+Nothing here knows about MuJoCo or the mechanism.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+
+class StepStatus(enum.IntEnum):
+    """How a cueing step produced its command (stored as an integer in traces)."""
+
+    OK = 0
+    """The algorithm's normal output (for the MPC: an optimal QP solution)."""
+    FALLBACK = 1
+    """The solver failed; the command follows the shifted previous plan."""
+    HOLD = 2
+    """The solver kept failing beyond the previous plan; the pose is held."""
+
+
+@dataclass(frozen=True)
+class CueReference:
+    """What the driver should feel, at one control step.
+
+    Parameters
+    ----------
+    stimulus : numpy.ndarray
+        Scaled target stimulus at the eye point, (6,): specific force [m/s^2] (with
+        gravity, ``+9.81`` on z at rest) and angular velocity [rad/s], vehicle frame,
+        channels ``f_x, f_y, f_z, w_x, w_y, w_z``.
+    perceived : numpy.ndarray
+        Perception of the scaled target (relative to rest), (6,) [m/s^2, rad/s].
+    preview_perceived : numpy.ndarray or None
+        Perceived target for the next steps k+1, k+2, ..., (P, 6), when the future is
+        known (a replayed lap); ``None`` for a live source.
+    """
+
+    stimulus: np.ndarray
+    perceived: np.ndarray
+    preview_perceived: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class PlatformFeedback:
+    """Measured platform state given to the algorithm.
+
+    Parameters
+    ----------
+    pose : numpy.ndarray
+        (x, y, z, roll, pitch, yaw), (6,) [m, rad], Z-Y'-X'' Euler angles.
+    velocity : numpy.ndarray
+        Pose rates, (6,) [m/s, rad/s].
+    """
+
+    pose: np.ndarray
+    velocity: np.ndarray
+
+
+@dataclass(frozen=True)
+class CueCommand:
+    """The algorithm's output for one control period.
+
+    Parameters
+    ----------
+    pose : numpy.ndarray
+        Pose setpoint for the end of the period, (6,) [m, rad].
+    pose_rate : numpy.ndarray
+        Pose rate at that moment, (6,) [m/s, rad/s] (lets the plant interpolate smoothly).
+    status : StepStatus
+        How the command was obtained.
+    solve_time_s : float
+        Wall time spent in the optimiser this step [s] (0 for filter algorithms).
+    iterations : int
+        Optimiser iterations this step (0 for filter algorithms).
+    """
+
+    pose: np.ndarray
+    pose_rate: np.ndarray
+    status: StepStatus = StepStatus.OK
+    solve_time_s: float = 0.0
+    iterations: int = 0
+
+
+class CueingAlgorithm(Protocol):
+    """A motion cueing algorithm: the MPC, the classical washout, or yours."""
+
+    @property
+    def control_period_s(self) -> float:
+        """The period at which :meth:`make_step` must be called [s]."""
+        ...
+
+    @property
+    def preview_steps(self) -> int:
+        """How many future reference steps the algorithm uses (0: none)."""
+        ...
+
+    def reset(self, feedback: PlatformFeedback) -> None:
+        """Start a run from the measured state (normally the platform at rest)."""
+        ...
+
+    def make_step(self, reference: CueReference, feedback: PlatformFeedback) -> CueCommand:
+        """Compute the pose setpoint for the end of the next control period."""
+        ...

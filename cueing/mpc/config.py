@@ -1,0 +1,148 @@
+"""Configuration of the MPC cueing algorithm (typed, frozen, checked; loadable from TOML)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+from cueing.vestibular import VestibularParameters
+
+
+def _check_weights(owner: object, name: str, length: int) -> None:
+    values = getattr(owner, name)
+    if len(values) != length or not all(math.isfinite(v) and v >= 0.0 for v in values):
+        raise ValueError(f"{type(owner).__name__}.{name} needs {length} finite weights >= 0, got {values!r}")
+
+
+@dataclass(frozen=True)
+class MpcWeights:
+    """Weights of the cost (1) of the paper, per channel, constant over the horizon.
+
+    The tracking and input terms are averaged over the prediction horizon, so the
+    weights keep their meaning when the horizon changes; the input-rate term is summed
+    over the control moves. Each weight multiplies the square of its signal in SI units.
+
+    Parameters
+    ----------
+    perceived : tuple of 6 float
+        delta on the perceived-motion error, channels f_x, f_y, f_z [(m/s^2)^-2] and
+        w_x, w_y, w_z [(rad/s)^-2].
+    position : tuple of 6 float
+        delta on the pose (x, y, z [m^-2], roll, pitch, yaw [rad^-2]), whose reference is
+        neutral: the washout of the paper, done by the optimiser.
+    velocity : tuple of 3 float
+        delta on the translational velocities [(m/s)^-2] (reference zero).
+    input : tuple of 6 float
+        lambda on the inputs a_x, a_y, a_z [(m/s^2)^-2] and the roll, pitch, yaw rates
+        [(rad/s)^-2].
+    input_rate : tuple of 6 float
+        gamma on the input increments per control period, same units as ``input``.
+    """
+
+    perceived: tuple[float, ...] = (1.0, 1.0, 0.5, 0.3, 0.15, 1.0)
+    position: tuple[float, ...] = (0.06, 0.05, 10.0, 13.0, 15.0, 2.0)
+    velocity: tuple[float, ...] = (0.7, 0.7, 5.0)
+    input: tuple[float, ...] = (0.1, 0.17, 1e-3, 1e-3, 1e-3, 1e-2)
+    input_rate: tuple[float, ...] = (0.3, 0.45, 0.05, 17.0, 40.0, 5.0)
+
+    def __post_init__(self) -> None:
+        for name, length in (("perceived", 6), ("position", 6), ("velocity", 3), ("input", 6), ("input_rate", 6)):
+            _check_weights(self, name, length)
+        if not all(v > 0.0 for v in self.input_rate):
+            raise ValueError("MpcWeights.input_rate must be > 0 for every input (it keeps H positive definite)")
+
+
+@dataclass(frozen=True)
+class MpcConfig:
+    """Settings of :class:`cueing.mpc.controller.MpcCueing`.
+
+    Parameters
+    ----------
+    control_period_s : float
+        Sampling period of the model and of the controller [s]. Default 0.01 (100 Hz).
+    prediction_horizon : int
+        Np, prediction steps [-]. Default 100 (1 s).
+    control_moves : int
+        Nc, number of input moves in the horizon [-] (Nc < Np); the decision variables are
+        the Nc input increments.
+    move_spacing : {"consecutive", "geometric"}
+        Where the moves sit: the first Nc steps (Wang's form as printed) or spread
+        geometrically over the horizon (move blocking; the input is held between moves),
+        which lets a short control horizon plan braking late in a long prediction.
+    constrained_steps : int
+        Number of prediction steps, spread geometrically over the horizon, at which the
+        position, velocity and jack-stroke constraints are imposed [-]. The inputs are
+        constrained at every move, which is exact because they are held between moves.
+    weights : MpcWeights
+        Cost weights.
+    vestibular : VestibularParameters
+        Perception model inside the controller.
+    limit_margin : float
+        Fraction of the Table 1 limits (and jack strokes) the predictions may use [-].
+    tilt_rate_limit_deg_s : float or None
+        Largest roll and pitch rate [deg/s], kept below the rotation perception threshold
+        so tilt is not felt as rotation; None: only the Table 1 rate limits apply.
+    preview : bool
+        Use the known future reference over the horizon (a replayed lap) instead of
+        holding the current reference constant (the paper).
+    platform_delay_s : float
+        Effective delay from a setpoint to the platform following it (transport delay plus
+        servo lag) [s], rounded to whole periods. The measured state is compared with the
+        setpoint sent this long ago, and in preview mode the reference is read this much
+        further ahead, because what is commanded now is felt this much later.
+    feedback_time_constant_s : float
+        Time constant with which the measured platform state (positions, velocities,
+        angles) corrects the controller's model state [s]; 0 moves the model onto the
+        measurement at every step.
+    slack_weight : float
+        Penalty on the (single, per constrained quantity) slack that keeps the QP feasible
+        when the measured state is already beyond a predicted constraint [-].
+    time_budget_s : float or None
+        If set, a solve slower than this counts as failed (real-time studies). Off by
+        default because it makes results depend on the machine.
+    """
+
+    control_period_s: float = 0.01
+    prediction_horizon: int = 100
+    control_moves: int = 12
+    move_spacing: Literal["consecutive", "geometric"] = "geometric"
+    constrained_steps: int = 25
+    weights: MpcWeights = field(default_factory=MpcWeights)
+    vestibular: VestibularParameters = field(default_factory=VestibularParameters)
+    limit_margin: float = 0.95
+    tilt_rate_limit_deg_s: float | None = 3.0
+    preview: bool = False
+    platform_delay_s: float = 0.04
+    feedback_time_constant_s: float = 0.5
+    slack_weight: float = 1e6
+    time_budget_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.control_period_s) and self.control_period_s > 0):
+            raise ValueError("MpcConfig.control_period_s must be > 0")
+        if self.prediction_horizon < 2:
+            raise ValueError("MpcConfig.prediction_horizon must be >= 2")
+        if not 1 <= self.control_moves < self.prediction_horizon:
+            raise ValueError("MpcConfig.control_moves must be in [1, prediction_horizon)")
+        if self.move_spacing not in ("consecutive", "geometric"):
+            raise ValueError("MpcConfig.move_spacing must be 'consecutive' or 'geometric'")
+        if not 1 <= self.constrained_steps <= self.prediction_horizon:
+            raise ValueError("MpcConfig.constrained_steps must be in [1, prediction_horizon]")
+        if not 0.0 < self.limit_margin <= 1.0:
+            raise ValueError("MpcConfig.limit_margin must be in (0, 1]")
+        if self.tilt_rate_limit_deg_s is not None and not self.tilt_rate_limit_deg_s > 0:
+            raise ValueError("MpcConfig.tilt_rate_limit_deg_s must be > 0 or None")
+        if not (math.isfinite(self.platform_delay_s) and 0 <= self.platform_delay_s <= 1.0):
+            raise ValueError("MpcConfig.platform_delay_s must be in [0, 1] s")
+        if not (math.isfinite(self.feedback_time_constant_s) and self.feedback_time_constant_s >= 0):
+            raise ValueError("MpcConfig.feedback_time_constant_s must be >= 0")
+        if not self.slack_weight > 0:
+            raise ValueError("MpcConfig.slack_weight must be > 0")
+        if self.time_budget_s is not None and not self.time_budget_s > 0:
+            raise ValueError("MpcConfig.time_budget_s must be > 0 or None")
+
+    @property
+    def delay_steps(self) -> int:
+        """The platform delay in whole control periods."""
+        return int(round(self.platform_delay_s / self.control_period_s))

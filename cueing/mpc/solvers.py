@@ -1,0 +1,226 @@
+"""QP backends behind one small interface.
+
+Every backend solves the same problem, whose matrices are fixed at ``setup`` and whose
+vectors change every control period::
+
+    minimise    1/2 x' H x + f' x
+    subject to  x_lower <= x <= x_upper          (simple bounds)
+                lower   <= A x <= upper          (general rows; +-inf allowed)
+
+- :class:`PiqpDense`: PIQP's dense interior-point solver (the paper-faithful default:
+  a general QP solver, no warm start).
+- :class:`DaqpActiveSet`: DAQP, a dual active-set solver that keeps its working set from
+  one solve to the next (warm start) - the modern counterpart of the paper's qpOASES.
+  Needs the optional ``daqp`` extra.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+
+class QPStatus(enum.IntEnum):
+    """Outcome of one QP solve (stored as an integer in traces)."""
+
+    SOLVED = 0
+    MAX_ITERATIONS = 1
+    INFEASIBLE = 2
+    NUMERICAL = 3
+    OTHER = 4
+
+
+@dataclass(frozen=True)
+class QPSolution:
+    """Result of one solve.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Primal solution, (n,).
+    status : QPStatus
+        Outcome; only ``SOLVED`` solutions are used by the controller.
+    iterations : int
+        Solver iterations.
+    solve_time_s : float
+        Wall time of the update and solve calls [s].
+    row_multipliers : numpy.ndarray
+        Multipliers of the general rows, (m,); positive where the upper bound is active,
+        negative where the lower one is, so that ``H x + f + A' y_rows + y_bounds = 0``.
+    bound_multipliers : numpy.ndarray
+        Multipliers of the simple bounds, (n,), same sign convention.
+    """
+
+    x: np.ndarray
+    status: QPStatus
+    iterations: int
+    solve_time_s: float
+    row_multipliers: np.ndarray
+    bound_multipliers: np.ndarray
+
+
+class QPSolver(Protocol):
+    """A QP backend (see the module docstring for the problem form)."""
+
+    name: str
+
+    def setup(self, hessian: np.ndarray, rows: np.ndarray) -> None:
+        """Fix ``H`` (n, n) and ``A`` (m, n) for the following solves."""
+        ...
+
+    def solve(
+        self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray
+    ) -> QPSolution:
+        """Solve with this step's vectors."""
+        ...
+
+
+class PiqpDense:
+    """PIQP dense interior-point backend.
+
+    Parameters
+    ----------
+    eps_abs, eps_rel : float
+        PIQP's absolute and relative tolerances.
+    max_iter : int
+        Iteration limit.
+    """
+
+    name = "piqp"
+
+    def __init__(self, eps_abs: float = 1e-8, eps_rel: float = 1e-9, max_iter: int = 250) -> None:
+        import piqp
+
+        self._piqp = piqp
+        self._solver = piqp.DenseSolver()
+        self._solver.settings.eps_abs = eps_abs
+        self._solver.settings.eps_rel = eps_rel
+        self._solver.settings.max_iter = max_iter
+        self._ready = False
+        self._n = 0
+
+    def setup(self, hessian: np.ndarray, rows: np.ndarray) -> None:
+        self._hessian = np.asfortranarray(hessian)
+        self._rows = np.asfortranarray(rows)
+        self._n = hessian.shape[0]
+        self._ready = False
+
+    def solve(
+        self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray
+    ) -> QPSolution:
+        start = time.perf_counter()
+        solver = self._solver
+        if not self._ready:
+            solver.setup(self._hessian, f, None, None, self._rows, lower, upper, x_lower, x_upper)
+            self._ready = True
+        else:
+            solver.update(c=f, h_l=lower, h_u=upper, x_l=x_lower, x_u=x_upper)
+        status = solver.solve()
+        elapsed = time.perf_counter() - start
+        result = solver.result
+        codes = self._piqp.Status
+        mapping = {
+            codes.PIQP_SOLVED: QPStatus.SOLVED,
+            codes.PIQP_MAX_ITER_REACHED: QPStatus.MAX_ITERATIONS,
+            codes.PIQP_PRIMAL_INFEASIBLE: QPStatus.INFEASIBLE,
+            codes.PIQP_DUAL_INFEASIBLE: QPStatus.INFEASIBLE,
+            codes.PIQP_NUMERICS: QPStatus.NUMERICAL,
+        }
+        return QPSolution(
+            x=np.array(result.x),
+            status=mapping.get(status, QPStatus.OTHER),
+            iterations=int(result.info.iter),
+            solve_time_s=elapsed,
+            row_multipliers=np.array(result.z_u) - np.array(result.z_l),
+            bound_multipliers=np.array(result.z_bu) - np.array(result.z_bl),
+        )
+
+
+_DAQP_INF = 1e30  # DAQP treats bounds beyond this as absent
+
+
+class DaqpActiveSet:
+    """DAQP dual active-set backend, warm-started from the previous working set.
+
+    Parameters
+    ----------
+    primal_tol : float
+        DAQP's primal feasibility tolerance.
+    iter_limit : int
+        Iteration limit.
+    """
+
+    name = "daqp"
+
+    def __init__(self, primal_tol: float = 1e-8, iter_limit: int = 1000) -> None:
+        import daqp
+
+        self._daqp = daqp
+        self._settings = {"primal_tol": primal_tol, "iter_limit": iter_limit}
+        self._model = None
+        self._n = 0
+
+    def setup(self, hessian: np.ndarray, rows: np.ndarray) -> None:
+        self._hessian = np.ascontiguousarray(hessian, dtype=float)
+        self._rows = np.ascontiguousarray(rows, dtype=float)
+        self._n = hessian.shape[0]
+        self._model = None
+        self._upper = np.empty(self._n + rows.shape[0])
+        self._lower = np.empty_like(self._upper)
+
+    def solve(
+        self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray
+    ) -> QPSolution:
+        n = self._n
+        np.clip(x_upper, -_DAQP_INF, _DAQP_INF, out=self._upper[:n])
+        np.clip(upper, -_DAQP_INF, _DAQP_INF, out=self._upper[n:])
+        np.clip(x_lower, -_DAQP_INF, _DAQP_INF, out=self._lower[:n])
+        np.clip(lower, -_DAQP_INF, _DAQP_INF, out=self._lower[n:])
+        start = time.perf_counter()
+        if self._model is None:
+            self._model = self._daqp.Model()
+            self._model.settings = self._settings
+            flag, _ = self._model.setup(self._hessian, f, self._rows, self._upper, self._lower)
+            if flag < 0:
+                raise ValueError(f"DAQP could not set up the QP (exit flag {flag}); is H positive definite?")
+        else:
+            self._model.update(f=f, bupper=self._upper, blower=self._lower)
+        x, _, exitflag, info = self._model.solve()
+        elapsed = time.perf_counter() - start
+        if exitflag > 0:
+            status = QPStatus.SOLVED
+        elif exitflag == -4:
+            status = QPStatus.MAX_ITERATIONS
+        elif exitflag == -1:
+            status = QPStatus.INFEASIBLE
+        else:
+            status = QPStatus.NUMERICAL
+        lam = np.asarray(info["lam"])
+        return QPSolution(
+            x=np.array(x),
+            status=status,
+            iterations=int(info["iterations"]),
+            solve_time_s=elapsed,
+            row_multipliers=lam[n:].copy(),
+            bound_multipliers=lam[:n].copy(),
+        )
+
+
+BACKENDS: dict[str, type] = {"piqp": PiqpDense, "daqp": DaqpActiveSet}
+"""QP backends by the name used in configuration files."""
+
+
+def available_backends() -> list[str]:
+    """Names of the backends whose solver package is installed."""
+    names = []
+    for name, backend in BACKENDS.items():
+        try:
+            backend()
+        except ImportError:
+            continue
+        names.append(name)
+    return names

@@ -1,0 +1,266 @@
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy import optimize
+
+from cueing.interface import CueReference, PlatformFeedback, StepStatus
+from cueing.mpc.config import MpcConfig, MpcWeights
+from cueing.mpc.controller import MpcCueing
+from cueing.mpc.prediction import augment, build_prediction, constrained_steps, move_steps
+from cueing.mpc.solvers import DaqpActiveSet, PiqpDense, QPSolution, QPStatus
+from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES, build_perception_model
+from cueing.vestibular import GRAVITY, REST_STIMULUS, perceive
+from platform_model.limits import TABLE_1, CoupledLimit, ReferenceWorkspace
+
+STROKES = CoupledLimit(
+    names=("front", "rear_left", "rear_right"),
+    matrix=((0, 0, 1, 0, -0.7, 0), (0, 0, 1, 0.6, 0.45, 0), (0, 0, 1, -0.6, 0.45, 0)),
+    bound=(0.161,) * 3,
+)
+WORKSPACE = ReferenceWorkspace.linearised(TABLE_1, None, STROKES)
+REST = PlatformFeedback(np.zeros(6), np.zeros(6))
+
+
+def step_target(amplitude=1.5, n=1500, start=50, channel=0):
+    stimulus = np.tile(REST_STIMULUS, (n, 1))
+    stimulus[start:, channel] += amplitude
+    return stimulus, perceive(stimulus, 0.01)
+
+
+def run_ideal(mpc, stimulus, perceived, on_step=None):
+    """Closed loop with a plant that is the model: it reaches each command exactly."""
+    feedback = REST
+    mpc.reset(feedback)
+    poses, rates = [], []
+    for k in range(len(stimulus)):
+        preview = perceived[k + 1 : k + 1 + mpc.preview_steps] if mpc.preview_steps else None
+        command = mpc.make_step(CueReference(stimulus[k], perceived[k], preview), feedback)
+        if on_step:
+            on_step(k, command)
+        feedback = PlatformFeedback(command.pose, command.pose_rate)
+        poses.append(command.pose)
+        rates.append(command.pose_rate)
+    return np.array(poses), np.array(rates)
+
+
+def test_wang_augmented_model_predicts_like_the_plain_model():
+    model = build_perception_model()
+    rng = np.random.default_rng(1)
+    horizon = 40
+    moves = move_steps(horizon, 6, "geometric")
+    pred = build_prediction(model, horizon, moves)
+    x_prev, u_prev = rng.normal(size=model.n_states), rng.normal(size=6)
+    x = model.a @ x_prev + model.b @ u_prev
+    x_aug = np.concatenate([x - x_prev, model.c @ x + model.d @ u_prev])
+    du = rng.normal(size=pred.n_decisions)
+    # plain simulation with the blocked inputs
+    u = u_prev.copy()
+    state = x.copy()
+    for j in range(horizon):
+        if j in moves:
+            i = list(moves).index(j)
+            u = u + du[6 * i : 6 * i + 6]
+        np.testing.assert_allclose(pred.inputs[j] @ du + u_prev, u, atol=1e-12)
+        y_prev_input = u
+        state = model.a @ state + model.b @ u
+        y = model.c @ state + model.d @ y_prev_input
+        np.testing.assert_allclose(pred.free[j] @ x_aug + pred.forced[j] @ du, y, atol=1e-8)
+    a_aug, b_aug, c_aug = augment(model)
+    assert a_aug.shape == (36, 36) and b_aug.shape == (36, 6) and c_aug.shape == (15, 36)
+
+
+def test_move_and_constraint_steps():
+    np.testing.assert_array_equal(move_steps(100, 5, "consecutive"), np.arange(5))
+    geometric = move_steps(100, 12, "geometric")
+    assert geometric[0] == 0 and np.all(np.diff(geometric) > 0) and geometric[-1] < 100
+    steps = constrained_steps(100, 25)
+    assert steps[0] == 1 and steps[-1] == 100 and len(steps) == 25 and np.all(np.diff(steps) > 0)
+
+
+def brute_force_cost(mpc, x_aug, u_prev, reference, du):
+    """Cost (1) evaluated by simulating the augmented model step by step."""
+    cfg, pred = mpc.config, mpc.prediction
+    w = cfg.weights
+    q = np.concatenate([w.perceived, w.position[:3], w.velocity, w.position[3:]])
+    ref = np.zeros(15)
+    ref[:6] = reference
+    cost = 0.0
+    x, u = x_aug.copy(), u_prev.copy()
+    horizon = pred.horizon
+    for j in range(horizon):
+        step = np.zeros(6)
+        if j in pred.moves:
+            i = list(pred.moves).index(j)
+            step = du[6 * i : 6 * i + 6]
+            cost += np.sum(np.asarray(w.input_rate) * step**2)
+        u = u + step
+        cost += np.sum(np.asarray(w.input) * u**2) / horizon
+        x = pred.a_aug @ x + pred.b_aug @ step
+        y = pred.c_aug @ x
+        cost += np.sum(q * (y - ref) ** 2) / horizon
+    return cost
+
+
+@pytest.mark.parametrize("backend", [PiqpDense, DaqpActiveSet])
+def test_unconstrained_solution_is_minus_h_inverse_f_and_the_brute_force_optimum(backend):
+    cfg = MpcConfig(prediction_horizon=30, control_moves=4, preview=False)
+    mpc = MpcCueing(cfg, WORKSPACE, backend())
+    reference = np.array([0.05, -0.03, 0.0, 0.0, 0.0, 0.0])  # small: no constraint becomes active
+    mpc.reset(REST)
+    command = mpc.make_step(CueReference(REST_STIMULUS, reference), REST)
+    assert command.status == StepStatus.OK
+    z = mpc.last_solution.x
+    x_aug = np.zeros(mpc.prediction.a_aug.shape[0])  # at rest, nothing applied yet
+    f = mpc.qp.linear_term(x_aug, np.zeros(6), reference)
+    unconstrained = -np.linalg.solve(mpc.qp.hessian, f)
+    np.testing.assert_allclose(z, unconstrained, atol=1e-7)
+    # brute force: minimise the simulated cost directly
+    nd = mpc.qp.n_moves
+    result = optimize.minimize(lambda du: brute_force_cost(mpc, x_aug, np.zeros(6), reference, du), np.zeros(nd), method="BFGS", options={"gtol": 1e-12})
+    np.testing.assert_allclose(z[:6], result.x[:6], atol=1e-5)
+    assert brute_force_cost(mpc, x_aug, np.zeros(6), reference, z[:nd]) == pytest.approx(result.fun, rel=1e-6, abs=1e-12)
+
+
+def check_plan(mpc, reference):
+    """Every predicted trajectory satisfies all constraints; KKT residuals are small."""
+    sol = mpc.last_solution
+    qp = mpc.qp
+    z = sol.x
+    slack = z[qp.n_moves :]
+    assert np.all(np.abs(slack) < 1e-6)
+    pred = mpc.prediction
+    plan = mpc._plan
+    x_aug, u_prev, _ = plan
+    moves = z[: qp.n_moves]
+    y = np.einsum("jya,a->jy", pred.free, x_aug) + np.einsum("jyd,d->jy", pred.forced, moves)
+    b = mpc.bounds
+    pose = np.hstack([y[:, POSITIONS], y[:, ANGLES]])
+    tol = 1e-6
+    assert np.all(np.abs(pose[qp.steps - 1] @ b.pose_rows.T) <= b.pose_limit + tol)
+    assert np.all(np.abs(y[qp.steps - 1][:, VELOCITIES]) <= b.velocity_limit + tol)
+    u = u_prev + np.einsum("jud,d->ju", pred.inputs, moves)
+    assert np.all(np.abs(u[:, 3:]) <= b.rate_limit + tol)
+    # KKT: stationarity and complementarity
+    f = qp.linear_term(x_aug, u_prev, reference)
+    lower, upper = qp.row_bounds(x_aug, u_prev)
+    grad = qp.hessian @ z + f + qp.rows.T @ sol.row_multipliers + sol.bound_multipliers
+    assert np.linalg.norm(grad, np.inf) < 1e-5 * max(1.0, np.linalg.norm(f, np.inf))
+    ax = qp.rows @ z
+    active_up = sol.row_multipliers > 1e-7
+    active_low = sol.row_multipliers < -1e-7
+    assert np.all(np.abs(ax[active_up] - upper[active_up]) < 1e-5)
+    assert np.all(np.abs(ax[active_low] - lower[active_low]) < 1e-5)
+
+
+@pytest.mark.parametrize("backend", [PiqpDense, DaqpActiveSet])
+def test_sustained_step_tilts_nose_up_within_limits(backend):
+    amplitude = 1.5
+    stimulus, perceived = step_target(amplitude, n=2500)
+    # a light angle weight so the optimum is the full tilt coordination
+    weights = replace(MpcWeights(), position=(0.06, 0.05, 10.0, 0.01, 0.01, 2.0))
+    mpc = MpcCueing(MpcConfig(weights=weights), WORKSPACE, backend())
+
+    def on_step(k, command):
+        assert command.status == StepStatus.OK
+        assert np.all(np.isfinite(command.pose))
+        if k % 100 == 0:
+            check_plan(mpc, perceived[k])
+
+    poses, rates = run_ideal(mpc, stimulus, perceived, on_step)
+    pitch = poses[:, 4]
+    target = -math.asin(amplitude / GRAVITY)  # nose-up is negative pitch (ISO 8855)
+    assert pitch[-1] == pytest.approx(target, rel=0.05)
+    assert np.all(pitch <= 1e-9) and np.all(pitch >= target * 1.05)
+    assert np.max(np.abs(rates[:, 4])) <= math.radians(3.0) * (1 + 1e-6)  # tilt-rate limit
+    assert np.max(np.abs(poses[:, 0])) <= 0.95 * TABLE_1.x.position + 1e-6
+
+
+def test_default_tuning_tilts_toward_the_target_and_not_beyond():
+    stimulus, perceived = step_target(1.5, n=2500)
+    mpc = MpcCueing(MpcConfig(), WORKSPACE, DaqpActiveSet())
+    poses, _ = run_ideal(mpc, stimulus, perceived)
+    pitch = poses[:, 4]
+    assert pitch[-1] < math.radians(-2.0)  # nose up, held
+    assert pitch.min() >= -math.asin(1.5 / GRAVITY)  # never beyond the coordinated tilt
+
+
+def test_preview_starts_before_the_step_and_constant_reference_does_not():
+    stimulus, perceived = step_target(1.5, n=600, start=300)
+    for preview in (False, True):
+        mpc = MpcCueing(MpcConfig(preview=preview), WORKSPACE, DaqpActiveSet())
+        poses, _ = run_ideal(mpc, stimulus, perceived)
+        moved_early = np.abs(poses[:300, 4]).max() > 1e-4
+        assert moved_early == preview
+
+
+class FailingSolver:
+    """Wraps a real backend; reports failure on the steps listed (or always)."""
+
+    name = "failing"
+
+    def __init__(self, inner, fail):
+        self.inner, self.fail, self.calls = inner, fail, 0
+
+    def setup(self, hessian, rows):
+        self.inner.setup(hessian, rows)
+
+    def solve(self, f, lower, upper, x_lower, x_upper):
+        solution = self.inner.solve(f, lower, upper, x_lower, x_upper)
+        self.calls += 1
+        if self.fail(self.calls):
+            return QPSolution(np.full_like(solution.x, np.nan), QPStatus.NUMERICAL, 0, 0.0, solution.row_multipliers, solution.bound_multipliers)
+        return solution
+
+
+def test_forced_solver_failure_gives_a_finite_in_workspace_flagged_command():
+    stimulus, perceived = step_target(1.5, n=700)
+    solver = FailingSolver(DaqpActiveSet(), lambda call: 200 <= call < 600)
+    mpc = MpcCueing(MpcConfig(), WORKSPACE, solver)
+    statuses = []
+    poses, _ = run_ideal(mpc, stimulus, perceived, lambda k, c: statuses.append(c.status))
+    statuses = np.array(statuses)
+    assert np.all(np.isfinite(poses))
+    assert np.all(np.abs(poses) <= TABLE_1.position + 1e-9)
+    horizon = mpc.config.prediction_horizon - 1
+    assert np.all(statuses[199 : 199 + horizon] == StepStatus.FALLBACK)  # the shifted plan
+    assert np.all(statuses[199 + horizon : 599] == StepStatus.HOLD)  # then hold
+    assert np.allclose(poses[199 + horizon : 599], poses[199 + horizon])  # held still
+    assert np.all(statuses[600:] == StepStatus.OK)  # recovers
+
+
+def test_a_late_solve_counts_as_failed():
+    stimulus, perceived = step_target(1.5, n=50)
+
+    class Slow(FailingSolver):
+        def solve(self, *args):
+            s = self.inner.solve(*args)
+            return QPSolution(s.x, s.status, s.iterations, 1.0, s.row_multipliers, s.bound_multipliers)
+
+    mpc = MpcCueing(MpcConfig(time_budget_s=0.005), WORKSPACE, Slow(DaqpActiveSet(), lambda c: False))
+    statuses = []
+    run_ideal(mpc, stimulus, perceived, lambda k, c: statuses.append(c.status))
+    assert all(s != StepStatus.OK for s in statuses)
+
+
+def test_backends_agree_on_the_first_move():
+    stimulus, perceived = step_target(2.0, n=400)
+    first_moves = {}
+    for backend in (PiqpDense, DaqpActiveSet):
+        mpc = MpcCueing(MpcConfig(), WORKSPACE, backend())
+        moves = []
+        run_ideal(mpc, stimulus, perceived, lambda k, c: moves.append(mpc.last_solution.x[:6].copy()))
+        first_moves[backend.name] = np.array(moves)
+    np.testing.assert_allclose(first_moves["piqp"], first_moves["daqp"], atol=1e-5)
+
+
+def test_config_is_validated():
+    with pytest.raises(ValueError):
+        MpcConfig(control_moves=200, prediction_horizon=100)
+    with pytest.raises(ValueError):
+        MpcConfig(limit_margin=1.5)
+    with pytest.raises(ValueError):
+        MpcWeights(input_rate=(0.0,) * 6)
+    with pytest.raises(ValueError):
+        MpcConfig(platform_delay_s=2.0)
