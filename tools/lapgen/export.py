@@ -1,0 +1,52 @@
+"""Lap motion -> the project's generic lap CSV (byte-reproducible text)."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from tools.lapgen.kinematics import LapMotion
+
+COLUMNS = ("time_s", "a_x", "a_y", "a_z", "w_x", "w_y", "w_z", "roll", "pitch", "speed_mps", "distance_m")
+"""CSV columns, in order: time [s], body acceleration without gravity [m/s^2], body angular
+velocity [rad/s], roll and pitch [rad], speed [m/s], distance [m]."""
+
+DECIMALS = 6
+"""Fixed number of decimals of every value."""
+
+
+def lap_table(motion: LapMotion) -> np.ndarray:
+    """The CSV columns as an (n, 11) array in the order of ``COLUMNS``."""
+    return np.column_stack(
+        [motion.time, motion.accel, motion.omega, motion.roll, motion.pitch, motion.speed, motion.distance]
+    )
+
+
+def csv_text(motion: LapMotion) -> str:
+    """Render the lap as CSV text: header line, then '%.6f' values, '\\n' line ends.
+
+    Values are rounded first and -0.0 is turned into 0.0, so round-off noise around zero
+    cannot flip a sign between machines.
+
+    Parameters
+    ----------
+    motion : LapMotion
+        The sampled lap.
+
+    Returns
+    -------
+    str
+        The file content.
+    """
+    table = np.round(lap_table(motion), DECIMALS) + 0.0
+    buffer = io.StringIO()
+    np.savetxt(buffer, table, fmt=f"%.{DECIMALS}f", delimiter=",", newline="\n", header=",".join(COLUMNS), comments="")
+    return buffer.getvalue()
+
+
+def write_csv(text: str, path: Path) -> None:
+    """Write CSV ``text`` to ``path`` byte for byte (creating the folder), '\\n' line ends."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(text.encode("ascii"))
