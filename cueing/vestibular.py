@@ -196,6 +196,47 @@ def _left_limit_filter(tf: ct.TransferFunction, period_s: float) -> tuple[np.nda
     return np.atleast_1d(np.squeeze(num)), den
 
 
+class StreamingPerception:
+    """Perception of a stimulus that arrives in chunks (identical to :func:`perceive` on the whole).
+
+    Parameters
+    ----------
+    period_s : float
+        Sampling period [s].
+    params : VestibularParameters
+        Model parameters.
+    """
+
+    def __init__(self, period_s: float, params: VestibularParameters = VestibularParameters()) -> None:
+        self._filters = [_left_limit_filter(tf, period_s) for tf in params.transfer_functions()]
+        self._state: list[np.ndarray] | None = None
+
+    def process(self, stimulus: np.ndarray) -> np.ndarray:
+        """Perceive the next chunk.
+
+        Parameters
+        ----------
+        stimulus : numpy.ndarray
+            (N, 6) specific force [m/s^2] (with gravity) and angular velocity [rad/s], in
+            :data:`CHANNELS` order. The first chunk also sets the initial steady state.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, 6) perceived motion relative to rest [m/s^2, rad/s].
+        """
+        stimulus = np.asarray(stimulus, dtype=float)
+        if stimulus.ndim != 2 or stimulus.shape[1] != len(CHANNELS):
+            raise ValueError(f"stimulus must have shape (N, {len(CHANNELS)}), got {stimulus.shape}")
+        relative = stimulus - REST_STIMULUS
+        if self._state is None:
+            self._state = [signal.lfilter_zi(num, den) * relative[0, i] for i, (num, den) in enumerate(self._filters)]
+        out = np.empty_like(relative)
+        for i, (num, den) in enumerate(self._filters):
+            out[:, i], self._state[i] = signal.lfilter(num, den, relative[:, i], zi=self._state[i])
+        return out
+
+
 def perceive(
     stimulus: np.ndarray, period_s: float, params: VestibularParameters = VestibularParameters()
 ) -> np.ndarray:
@@ -221,13 +262,4 @@ def perceive(
         relative to rest. The filters start in the steady state of the first sample (no
         start-up transient), and use the left-limit sampling of the module docstring.
     """
-    stimulus = np.asarray(stimulus, dtype=float)
-    if stimulus.ndim != 2 or stimulus.shape[1] != len(CHANNELS):
-        raise ValueError(f"stimulus must have shape (N, {len(CHANNELS)}), got {stimulus.shape}")
-    relative = stimulus - REST_STIMULUS
-    out = np.empty_like(relative)
-    for i, tf in enumerate(params.transfer_functions()):
-        num, den = _left_limit_filter(tf, period_s)
-        zi = signal.lfilter_zi(num, den) * relative[0, i]
-        out[:, i], _ = signal.lfilter(num, den, relative[:, i], zi=zi)
-    return out
+    return StreamingPerception(period_s, params).process(stimulus)

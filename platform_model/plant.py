@@ -25,7 +25,7 @@ from platform_model.build import RigDesign, build_model
 from platform_model.config import PlantConfig
 from platform_model.kinematics import RigKinematics
 from platform_model.limits import TABLE_1, WorkspaceLimits
-from platform_model.rig import ACTUATORS, DOF_JOINTS, MOVING_BODIES, SENSORS
+from platform_model.rig import ACTUATORS, DOF_JOINTS, JACKS, MOVING_BODIES, SENSORS
 from platform_model.workspace import ClampReport, WorkspaceClamp
 
 
@@ -118,6 +118,7 @@ class PlatformPlant:
             for key, name in SENSORS.items()
         }
         self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
+        self._leg_sites = np.array([[model.site(f"{j}_base").id, model.site(f"{j}_top").id] for j in JACKS])
         self._substeps = config.substeps
         self._basis = _hermite_basis(self._substeps)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
@@ -217,3 +218,7 @@ class PlatformPlant:
             Body orientations (w, x, y, z), (n, 4).
         """
         return self.data.xpos[self._bodies].copy(), self.data.xquat[self._bodies].copy()
+
+    def jack_legs(self) -> np.ndarray:
+        """Base and top anchor of each jack in the ground frame, (3, 2, 3) [m]."""
+        return self.data.site_xpos[self._leg_sites].copy()

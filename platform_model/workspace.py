@@ -73,6 +73,16 @@ class WorkspaceClamp:
         self._kinematics = kinematics
         self._half_stroke = half_stroke_m
 
+    @property
+    def kinematics(self) -> RigKinematics:
+        """The rig's inverse kinematics."""
+        return self._kinematics
+
+    @property
+    def half_stroke_m(self) -> float:
+        """Jack extension limit about neutral [m]."""
+        return self._half_stroke
+
     def within_strokes(self, pose: np.ndarray) -> bool:
         """True when every jack extension for ``pose`` is inside its stroke."""
         return bool(np.all(np.abs(self._kinematics.jack_extensions(pose)) <= self._half_stroke))

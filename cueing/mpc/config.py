@@ -40,11 +40,11 @@ class MpcWeights:
         gamma on the input increments per control period, same units as ``input``.
     """
 
-    perceived: tuple[float, ...] = (1.0, 1.0, 0.5, 0.3, 0.15, 1.0)
-    position: tuple[float, ...] = (0.06, 0.05, 10.0, 13.0, 15.0, 2.0)
-    velocity: tuple[float, ...] = (0.7, 0.7, 5.0)
-    input: tuple[float, ...] = (0.1, 0.17, 1e-3, 1e-3, 1e-3, 1e-2)
-    input_rate: tuple[float, ...] = (0.3, 0.45, 0.05, 17.0, 40.0, 5.0)
+    perceived: tuple[float, ...] = (1.0, 1.0, 0.5, 0.27, 0.2, 1.0)
+    position: tuple[float, ...] = (0.05, 0.06, 10.0, 15.0, 24.0, 2.0)
+    velocity: tuple[float, ...] = (1.2, 0.9, 5.0)
+    input: tuple[float, ...] = (0.14, 0.12, 1e-3, 1e-3, 1e-3, 1e-2)
+    input_rate: tuple[float, ...] = (0.38, 0.65, 0.05, 15.0, 42.0, 5.0)
 
     def __post_init__(self) -> None:
         for name, length in (("perceived", 6), ("position", 6), ("velocity", 3), ("input", 6), ("input_rate", 6)):
@@ -79,7 +79,8 @@ class MpcConfig:
     vestibular : VestibularParameters
         Perception model inside the controller.
     limit_margin : float
-        Fraction of the Table 1 limits (and jack strokes) the predictions may use [-].
+        Fraction of the Table 1 limits, jack strokes and tilt-rate limit the predictions may
+        use [-] (room for the servos' tracking error and overshoot).
     tilt_rate_limit_deg_s : float or None
         Largest roll and pitch rate [deg/s], kept below the rotation perception threshold
         so tilt is not felt as rotation; None: only the Table 1 rate limits apply.

@@ -64,8 +64,8 @@ def qp_bounds(config: MpcConfig, workspace: ReferenceWorkspace) -> QPBounds:
     """
     margin = config.limit_margin
     rate = margin * np.asarray(workspace.angular_velocity)
-    if config.tilt_rate_limit_deg_s is not None:
-        rate[:2] = np.minimum(rate[:2], math.radians(config.tilt_rate_limit_deg_s))
+    if config.tilt_rate_limit_deg_s is not None:  # kept below the threshold by the margin too
+        rate[:2] = np.minimum(rate[:2], margin * math.radians(config.tilt_rate_limit_deg_s))
     alpha = margin * np.asarray(workspace.angular_acceleration)
     return QPBounds(
         pose_rows=workspace.pose.matrix_array,

@@ -173,7 +173,7 @@ def test_sustained_step_tilts_nose_up_within_limits(backend):
     target = -math.asin(amplitude / GRAVITY)  # nose-up is negative pitch (ISO 8855)
     assert pitch[-1] == pytest.approx(target, rel=0.05)
     assert np.all(pitch <= 1e-9) and np.all(pitch >= target * 1.05)
-    assert np.max(np.abs(rates[:, 4])) <= math.radians(3.0) * (1 + 1e-6)  # tilt-rate limit
+    assert np.max(np.abs(rates[:, 4])) <= 0.95 * math.radians(3.0) * (1 + 1e-6)  # tilt-rate limit, margin
     assert np.max(np.abs(poses[:, 0])) <= 0.95 * TABLE_1.x.position + 1e-6
 
 

@@ -128,3 +128,13 @@ def test_invalid_parameters_are_rejected():
 def test_cueing_never_imports_mujoco():
     code = "import sys, cueing, cueing.mpc.controller, cueing.vestibular; sys.exit('mujoco' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def test_streaming_perception_equals_perceiving_the_whole_series():
+    from cueing.vestibular import StreamingPerception
+
+    rng = np.random.default_rng(3)
+    stimulus = REST_STIMULUS + rng.normal(size=(1000, 6))
+    streaming = StreamingPerception(PERIOD)
+    chunks = [streaming.process(part) for part in np.array_split(stimulus, 7)]
+    np.testing.assert_allclose(np.vstack(chunks), perceive(stimulus, PERIOD), atol=1e-12)

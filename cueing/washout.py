@@ -1,0 +1,246 @@
+"""The classical washout motion cueing algorithm (Reid & Nahon), the baseline beside the MPC.
+
+Channels, all on the scaled target stimulus (the same scaling as the MPC gets), in the
+frame of the motion reference point (ISO 8855, ``f = a - g``):
+
+- **translational** (x, y, z): the specific force (minus 1 g on z) through a third-order
+  high-pass (second order ``s^2 / (s^2 + 2 zeta wn s + wn^2)`` times first order
+  ``s / (s + wb)``), integrated twice: ``p(s) / f(s) = s / ((s^2 + 2 zeta wn s + wn^2)(s + wb))``.
+  With no free integrator left, the platform returns to neutral: the washout;
+- **tilt coordination** (pitch from f_x, roll from f_y): a second-order low-pass of the
+  specific force, divided by g into a tilt angle (``pitch = -asin(f_x / g)``: nose-up for a
+  forward acceleration; ``roll = asin(f_y / g)``), rate-limited below the rotation
+  perception threshold and angle-limited;
+- **rotational** (roll, pitch, yaw rate): a second-order high-pass, integrated to an angle.
+
+The filters are python-control transfer functions, sampled with a zero-order hold. The
+algorithm has no workspace constraints of its own: the safety envelope clamps it, and each
+clamp is counted in the metrics (it is a false cue).
+
+Default parameters: the structure and the unit damping are those of Reid & Nahon,
+"Flight simulation motion-base drive algorithms" (UTIAS Report 296, 1985). The
+frequencies and channel gains were chosen for this compact platform by a random search
+(60 candidates, log-uniform over wn 0.7-4, wb 0.1-1.5, tilt 0.5-5, rotation 0.3-3 rad/s;
+gains 0.2-1) for the best perceived-force correlation among the tunings that keep the
+default lap, scaled like the MPC's, inside the workspace with no envelope clamp at all.
+Only 2 of the 60 did; the results are in ``docs/comparison.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import control as ct
+import numpy as np
+
+from cueing.interface import CueCommand, CueReference, PlatformFeedback
+from cueing.vestibular import GRAVITY
+
+
+def _positive(owner: object, *names: str) -> None:
+    for name in names:
+        value = getattr(owner, name)
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{type(owner).__name__}.{name} must be finite and > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class TranslationalChannel:
+    """Third-order high-pass of one translational axis.
+
+    Parameters
+    ----------
+    natural_frequency_rad_s : float
+        wn of the second-order high-pass [rad/s].
+    damping : float
+        zeta of the second-order high-pass [-].
+    break_frequency_rad_s : float
+        wb of the first-order high-pass [rad/s].
+    gain : float
+        Gain of the channel on the (already scaled) target [-].
+    """
+
+    natural_frequency_rad_s: float = 2.0
+    damping: float = 1.0
+    break_frequency_rad_s: float = 0.5
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        _positive(self, "natural_frequency_rad_s", "damping", "break_frequency_rad_s", "gain")
+
+    def position_tf(self) -> ct.TransferFunction:
+        """Specific force -> platform position."""
+        wn, z, wb = self.natural_frequency_rad_s, self.damping, self.break_frequency_rad_s
+        return ct.tf([self.gain, 0.0], np.polymul([1.0, 2 * z * wn, wn**2], [1.0, wb]))
+
+
+@dataclass(frozen=True)
+class TiltChannel:
+    """Tilt coordination of one horizontal axis.
+
+    Parameters
+    ----------
+    natural_frequency_rad_s : float
+        wn of the second-order low-pass [rad/s].
+    damping : float
+        zeta of the low-pass [-].
+    rate_limit_deg_s : float
+        Largest tilt rate [deg/s]: 95 % of the 3 deg/s rotation perception threshold, as
+        the MPC's default.
+    angle_limit_deg : float
+        Largest tilt angle [deg].
+    """
+
+    natural_frequency_rad_s: float = 1.0
+    damping: float = 1.0
+    rate_limit_deg_s: float = 2.85
+    angle_limit_deg: float = 11.0
+
+    def __post_init__(self) -> None:
+        _positive(self, "natural_frequency_rad_s", "damping", "rate_limit_deg_s", "angle_limit_deg")
+
+    def lowpass_tf(self) -> ct.TransferFunction:
+        """Specific force -> low-passed specific force."""
+        wn, z = self.natural_frequency_rad_s, self.damping
+        return ct.tf([wn**2], [1.0, 2 * z * wn, wn**2])
+
+
+@dataclass(frozen=True)
+class RotationalChannel:
+    """Second-order high-pass of one angular rate, integrated to an angle.
+
+    Parameters
+    ----------
+    natural_frequency_rad_s : float
+        wn of the high-pass [rad/s].
+    damping : float
+        zeta of the high-pass [-].
+    gain : float
+        Gain of the channel on the (already scaled) target [-].
+    """
+
+    natural_frequency_rad_s: float = 1.0
+    damping: float = 1.0
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        _positive(self, "natural_frequency_rad_s", "damping", "gain")
+
+    def angle_tf(self) -> ct.TransferFunction:
+        """Angular rate -> platform angle."""
+        wn, z = self.natural_frequency_rad_s, self.damping
+        return ct.tf([self.gain, 0.0], [1.0, 2 * z * wn, wn**2])
+
+
+@dataclass(frozen=True)
+class WashoutConfig:
+    """Settings of :class:`ClassicalWashout`.
+
+    Parameters
+    ----------
+    surge, sway, heave : TranslationalChannel
+        High-pass of the x, y, z specific force.
+    tilt_pitch : TiltChannel
+        Tilt coordination of f_x into pitch.
+    tilt_roll : TiltChannel
+        Tilt coordination of f_y into roll.
+    roll, pitch, yaw : RotationalChannel
+        High-pass of the angular rates.
+    """
+
+    surge: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(1.7, 1.0, 0.26, 0.85))
+    sway: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(3.2, 1.0, 0.15, 0.66))
+    heave: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(4.0, 1.0, 1.0))
+    tilt_pitch: TiltChannel = field(default_factory=lambda: TiltChannel(0.7))
+    tilt_roll: TiltChannel = field(default_factory=lambda: TiltChannel(0.76, angle_limit_deg=14.0))
+    roll: RotationalChannel = field(default_factory=lambda: RotationalChannel(1.0, 1.0, 0.4))
+    pitch: RotationalChannel = field(default_factory=lambda: RotationalChannel(1.9, 1.0, 0.5))
+    yaw: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.5, 1.0))
+
+
+class _Filter:
+    """A sampled SISO filter with value and derivative outputs, stepped one sample at a time."""
+
+    def __init__(self, tf: ct.TransferFunction, period_s: float) -> None:
+        cont = ct.tf2ss(tf, method="scipy")
+        a, b, c, d = (np.asarray(m) for m in (cont.A, cont.B, cont.C, cont.D))
+        # outputs: the value and its time derivative (C A x + C B u, exact for these filters)
+        both = ct.ss(a, b, np.vstack([c, c @ a]), np.vstack([d, c @ b]))
+        sampled = ct.c2d(both, period_s, "zoh")
+        self._a, self._b = np.asarray(sampled.A), np.asarray(sampled.B)[:, 0]
+        self._c, self._d = np.asarray(sampled.C), np.asarray(sampled.D)[:, 0]
+        self._x = np.zeros(self._a.shape[0])
+
+    def reset(self) -> None:
+        self._x[:] = 0.0
+
+    def step(self, u: float) -> tuple[float, float]:
+        """Apply input ``u`` for one period; return (value, derivative) at the end of it."""
+        self._x = self._a @ self._x + self._b * u
+        value, rate = self._c @ self._x + self._d * u
+        return float(value), float(rate)
+
+
+class ClassicalWashout:
+    """Classical washout cueing (implements :class:`cueing.interface.CueingAlgorithm`).
+
+    Parameters
+    ----------
+    config : WashoutConfig
+        Filter settings.
+    period_s : float
+        Control period [s].
+    """
+
+    def __init__(self, config: WashoutConfig, period_s: float = 0.01) -> None:
+        self.config = config
+        self._period = period_s
+        self._translation = [_Filter(ch.position_tf(), period_s) for ch in (config.surge, config.sway, config.heave)]
+        self._tilt = [_Filter(ch.lowpass_tf(), period_s) for ch in (config.tilt_pitch, config.tilt_roll)]
+        self._rotation = [_Filter(ch.angle_tf(), period_s) for ch in (config.roll, config.pitch, config.yaw)]
+        self._tilt_angle = np.zeros(2)
+
+    @property
+    def control_period_s(self) -> float:
+        """Control period [s]."""
+        return self._period
+
+    @property
+    def preview_steps(self) -> int:
+        """The washout uses no preview."""
+        return 0
+
+    def reset(self, feedback: PlatformFeedback) -> None:
+        """Filters at rest (the washout is open loop: the measurement is not used)."""
+        for f in (*self._translation, *self._tilt, *self._rotation):
+            f.reset()
+        self._tilt_angle[:] = 0.0
+
+    def make_step(self, reference: CueReference, feedback: PlatformFeedback) -> CueCommand:
+        """Filter the scaled target stimulus into the reference-point pose and rate."""
+        stimulus = np.asarray(reference.stimulus, dtype=float)
+        force = stimulus[:3] - np.array([0.0, 0.0, GRAVITY])
+        pose, rate = np.zeros(6), np.zeros(6)
+        for i, f in enumerate(self._translation):
+            pose[i], rate[i] = f.step(force[i])
+        # tilt coordination: pitch from f_x (nose-up, negative, for f_x > 0), roll from f_y
+        tilt_rate = np.zeros(2)
+        for k, (channel, f, sign, axis) in enumerate(
+            ((self.config.tilt_pitch, self._tilt[0], -1.0, 0), (self.config.tilt_roll, self._tilt[1], 1.0, 1))
+        ):
+            low, _ = f.step(force[axis])
+            limit = math.radians(channel.angle_limit_deg)
+            wanted = sign * math.asin(max(-1.0, min(1.0, low / GRAVITY)))
+            wanted = max(-limit, min(limit, wanted))
+            step = math.radians(channel.rate_limit_deg_s) * self._period
+            new = self._tilt_angle[k] + max(-step, min(step, wanted - self._tilt_angle[k]))
+            tilt_rate[k] = (new - self._tilt_angle[k]) / self._period
+            self._tilt_angle[k] = new
+        for i, f in enumerate(self._rotation):
+            pose[3 + i], rate[3 + i] = f.step(stimulus[3 + i])
+        pose[4] += self._tilt_angle[0]
+        rate[4] += tilt_rate[0]
+        pose[3] += self._tilt_angle[1]
+        rate[3] += tilt_rate[1]
+        return CueCommand(pose, rate)

@@ -1,0 +1,1 @@
+"""Scenarios: vehicle sources, the closed-loop runner, safety envelope, recording, metrics, CLI."""

@@ -1,0 +1,238 @@
+"""Run metrics (``metrics.json``): cue tracking, workspace use and violations, tilt rate, solver.
+
+Definitions:
+
+- per channel: RMSE and Pearson correlation of the platform-perceived against the
+  target-perceived motion, and the lag of the cross-correlation peak within +-2 s
+  (positive: the platform comes later). A channel where both signals are constant has
+  correlation 1 (nothing asked, nothing given); one constant against one varying, 0;
+- per DOF, measured in the plant: the peak fraction of the Table 1 position, velocity and
+  acceleration limits used; a *violation* is a measured value beyond its limit by more
+  than :data:`VIOLATION_TOLERANCE` of the limit, counted as events (runs of consecutive
+  steps) with their total duration; the safety envelope's interventions, likewise;
+- tilt rate: the larger of the measured roll and pitch rates; its peak, and the time it
+  spends above the tilt-rate threshold;
+- solver: solve time median, p99 and max, and the steps on fallback or hold.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy import signal
+
+from cueing.vestibular import CHANNELS
+from platform_model.limits import DOF_NAMES, WorkspaceLimits
+from scenarios.trace import COLUMN_INDEX, read_column
+
+VIOLATION_TOLERANCE = 0.005
+"""Relative excess over a Table 1 limit that counts as a violation (servo compliance) [-]."""
+
+MAX_LAG_S = 2.0
+"""Largest lag searched in the cross-correlation [s]."""
+
+TILT_THRESHOLD_DEG_S = 3.0
+"""Rotation perception threshold used for the tilt-rate metric [deg/s] (a property of the
+driver, so the same for every algorithm)."""
+
+
+@dataclass(frozen=True)
+class ChannelMetrics:
+    """Tracking of one perception channel (units of the channel)."""
+
+    rmse: float
+    correlation: float
+    lag_s: float
+
+
+@dataclass(frozen=True)
+class LimitUse:
+    """How one measured quantity of one DOF used its Table 1 limit."""
+
+    peak_fraction: float
+    violations: int
+    violation_time_s: float
+
+
+@dataclass(frozen=True)
+class DofMetrics:
+    """Workspace use of one DOF, measured in the plant, and the envelope's interventions."""
+
+    position: LimitUse
+    velocity: LimitUse
+    acceleration: LimitUse
+    envelope_interventions: int
+    envelope_time_s: float
+
+
+@dataclass(frozen=True)
+class SolverMetrics:
+    """Optimiser cost and failures."""
+
+    median_s: float
+    p99_s: float
+    max_s: float
+    fallback_steps: int
+    hold_steps: int
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """Everything ``metrics.json`` holds about one run."""
+
+    channels: dict[str, ChannelMetrics]
+    dofs: dict[str, DofMetrics]
+    peak_tilt_rate_deg_s: float
+    tilt_rate_threshold_deg_s: float
+    time_above_tilt_threshold_s: float
+    solver: SolverMetrics
+    steps: int
+    duration_s: float
+    total_violations: int
+    finished: bool = True
+    fault: str | None = None
+    notes: tuple[str, ...] = ()
+    scenario: dict = field(default_factory=dict)
+
+
+def _events(mask: np.ndarray, period_s: float) -> tuple[int, float]:
+    """Number of runs of True and their total duration."""
+    if not mask.any():
+        return 0, 0.0
+    starts = np.count_nonzero(np.diff(mask.astype(np.int8), prepend=0) == 1)
+    return int(starts), float(mask.sum() * period_s)
+
+
+def correlation(a: np.ndarray, b: np.ndarray) -> float:
+    """Pearson correlation, with the constant-signal conventions of the module docstring."""
+    sa, sb = np.std(a), np.std(b)
+    if sa < 1e-12 and sb < 1e-12:
+        return 1.0
+    if sa < 1e-12 or sb < 1e-12:
+        return 0.0
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def peak_lag(target: np.ndarray, platform: np.ndarray, period_s: float) -> float:
+    """Lag of the cross-correlation peak of the platform behind the target [s]."""
+    a, b = target - target.mean(), platform - platform.mean()
+    if np.std(a) < 1e-12 or np.std(b) < 1e-12:
+        return 0.0
+    xcorr = signal.correlate(b, a, mode="full", method="fft")
+    lags = signal.correlation_lags(len(b), len(a), mode="full")
+    window = np.abs(lags) <= int(round(MAX_LAG_S / period_s))
+    return float(lags[window][np.argmax(xcorr[window])] * period_s)
+
+
+def _limit_use(values: np.ndarray, limit: float, period_s: float) -> LimitUse:
+    magnitude = np.abs(values)
+    count, duration = _events(magnitude > limit * (1.0 + VIOLATION_TOLERANCE), period_s)
+    return LimitUse(float(magnitude.max() / limit) if len(values) else 0.0, count, duration)
+
+
+def compute_metrics(
+    column: Callable[[str], np.ndarray],
+    limits: WorkspaceLimits,
+    period_s: float,
+    tilt_rate_threshold_deg_s: float = TILT_THRESHOLD_DEG_S,
+    *,
+    finished: bool = True,
+    fault: str | None = None,
+    notes: tuple[str, ...] = (),
+    scenario: dict | None = None,
+) -> RunMetrics:
+    """Metrics of a run from its trace rows.
+
+    Parameters
+    ----------
+    column : callable
+        ``column(name)`` returns one trace column (see :mod:`scenarios.trace`) as an array;
+        columns are asked for one or two at a time, so a long run's trace can be read from
+        its file without holding it all in memory.
+    limits : WorkspaceLimits
+        Table 1.
+    period_s : float
+        Control period [s].
+    tilt_rate_threshold_deg_s : float
+        Rotation perception threshold for the tilt-rate metric [deg/s].
+    finished : bool
+        Whether the run reached its end.
+    fault : str or None
+        The safety envelope's latched fault.
+    notes : tuple of str
+        Importer repairs and warnings.
+    scenario : dict, optional
+        The scenario and configuration used.
+
+    Returns
+    -------
+    RunMetrics
+        The metrics.
+    """
+    col = column
+    n = len(col("time_s"))
+    channels = {}
+    for c in CHANNELS:
+        target, platform = col(f"target_perceived_{c}"), col(f"platform_perceived_{c}")
+        channels[c] = ChannelMetrics(
+            rmse=float(np.sqrt(np.mean((platform - target) ** 2))) if n else 0.0,
+            correlation=correlation(target, platform) if n > 1 else 0.0,
+            lag_s=peak_lag(target, platform, period_s) if n > 1 else 0.0,
+        )
+    dofs, total = {}, 0
+    for i, d in enumerate(DOF_NAMES):
+        position = _limit_use(col(f"pos_{d}"), limits.position[i], period_s)
+        velocity = _limit_use(col(f"vel_{d}"), limits.velocity[i], period_s)
+        acceleration = _limit_use(col(f"acc_{d}"), limits.acceleration[i], period_s)
+        total += position.violations + velocity.violations + acceleration.violations
+        events, duration = _events(col(f"envelope_{d}") > 0, period_s)
+        dofs[d] = DofMetrics(position, velocity, acceleration, events, duration)
+    tilt = np.degrees(np.maximum(np.abs(col("vel_roll")), np.abs(col("vel_pitch"))))
+    solve = col("solve_time_s")
+    status = col("solver_status")
+    return RunMetrics(
+        channels=channels,
+        dofs=dofs,
+        peak_tilt_rate_deg_s=float(tilt.max()) if n else 0.0,
+        tilt_rate_threshold_deg_s=tilt_rate_threshold_deg_s,
+        time_above_tilt_threshold_s=float(np.count_nonzero(tilt > tilt_rate_threshold_deg_s) * period_s),
+        solver=SolverMetrics(
+            median_s=float(np.median(solve)) if n else 0.0,
+            p99_s=float(np.percentile(solve, 99)) if n else 0.0,
+            max_s=float(solve.max()) if n else 0.0,
+            fallback_steps=int(np.count_nonzero(status == 1)),
+            hold_steps=int(np.count_nonzero(status == 2)),
+        ),
+        steps=n,
+        duration_s=n * period_s,
+        total_violations=total,
+        finished=finished,
+        fault=fault,
+        notes=tuple(notes),
+        scenario=scenario or {},
+    )
+
+
+def metrics_from_trace(path: str | Path, limits: WorkspaceLimits, period_s: float, **kwargs) -> RunMetrics:
+    """:func:`compute_metrics` on a ``trace.parquet`` file, read column by column."""
+    return compute_metrics(lambda name: read_column(path, name), limits, period_s, **kwargs)
+
+
+def rows_column(rows: np.ndarray) -> Callable[[str], np.ndarray]:
+    """A column getter over in-memory trace rows (n, columns)."""
+    return lambda name: rows[:, COLUMN_INDEX[name]]
+
+
+def is_finite(metrics: RunMetrics) -> bool:
+    """Whether every number in the metrics is finite."""
+    numbers = [metrics.peak_tilt_rate_deg_s, metrics.time_above_tilt_threshold_s]
+    for ch in metrics.channels.values():
+        numbers += [ch.rmse, ch.correlation, ch.lag_s]
+    for dof in metrics.dofs.values():
+        numbers += [dof.position.peak_fraction, dof.velocity.peak_fraction, dof.acceleration.peak_fraction]
+    numbers += [metrics.solver.median_s, metrics.solver.p99_s, metrics.solver.max_s]
+    return all(math.isfinite(v) for v in numbers)

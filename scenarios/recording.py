@@ -1,0 +1,186 @@
+"""The rerun recording of a run (``run.rrd``), written in column batches as the run goes.
+
+Entities (timeline ``time``, a duration in seconds):
+
+- ``/cues/<channel>/target`` and ``/cues/<channel>/platform``: perceived target and
+  perceived platform motion for ``f_x ... w_z`` [m/s^2 or rad/s];
+- ``/dof/<dof>/position``, ``/command`` and ``/limit_low``, ``/limit_high`` [m, or deg for
+  the angles: degrees here only, for reading];
+- ``/actuators/<name>/position`` with ``/stroke_low``, ``/stroke_high`` [m, yaw deg];
+- ``/solver/time_ms`` and ``/solver/status`` (0 ok, 1 fallback, 2 hold);
+- ``/rig/<body>``: the moving bodies of the MuJoCo model (their geoms logged once, their
+  poses every step) and ``/rig/legs/<jack>``, the jack legs as lines.
+
+The default blueprint puts the rig in 3D beside a "Fig. 5" view (perceived longitudinal
+specific force, surge displacement, pitch angle, as in the paper) and tabs for all cues,
+the workspace, the actuators and the solver.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from cueing.vestibular import CHANNELS
+from platform_model.limits import DOF_NAMES, WorkspaceLimits
+from platform_model.rig import ACTUATORS, JACKS, MOVING_BODIES
+from scenarios.trace import COLUMN_INDEX
+
+_ANGULAR = {"roll", "pitch", "yaw"}
+
+
+def _display(dof: str, values: np.ndarray) -> np.ndarray:
+    return np.degrees(values) if dof in _ANGULAR else values
+
+
+def blueprint() -> rrb.Blueprint:
+    """The default layout of a run recording."""
+    fig5 = rrb.Vertical(
+        rrb.TimeSeriesView(origin="/cues/f_x", name="perceived f_x [m/s^2]"),
+        rrb.TimeSeriesView(origin="/dof/x", name="surge x [m]"),
+        rrb.TimeSeriesView(origin="/dof/pitch", name="pitch [deg]"),
+        name="Fig. 5",
+    )
+    cues = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/cues/{c}", name=f"perceived {c}") for c in CHANNELS], name="cues")
+    dofs = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/dof/{d}", name=d) for d in DOF_NAMES], name="workspace")
+    actuators = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/actuators/{a}", name=a) for a in ACTUATORS], name="actuators")
+    solver = rrb.Vertical(rrb.TimeSeriesView(origin="/solver/time_ms"), rrb.TimeSeriesView(origin="/solver/status"), name="solver")
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Spatial3DView(origin="/rig", name="rig"), rrb.Tabs(fig5, cues, dofs, actuators, solver), column_shares=[2, 3]),
+        collapse_panels=True,
+    )
+
+
+def _geom_archetype(model: mujoco.MjModel, geom: int):
+    kind = model.geom_type[geom]
+    size = model.geom_size[geom]
+    color = (np.clip(model.geom_rgba[geom], 0, 1) * 255).astype(np.uint8)
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        return rr.Boxes3D(half_sizes=[size], colors=[color], fill_mode="solid")
+    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[color], fill_mode="solid")
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        return rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]], translations=[[0, 0, -size[1]]], colors=[color])
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode="solid")
+    return None  # planes and other shapes are not drawn
+
+
+class RunRecording:
+    """A rerun file recording, fed with trace chunks.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The ``.rrd`` file.
+    model : mujoco.MjModel
+        The rig model (its geoms are drawn).
+    limits : WorkspaceLimits
+        Table 1 (drawn as limit lines).
+    stroke_range : numpy.ndarray
+        Actuator ranges, (6, 2), in the actuators' units.
+    recording_id : str
+        Identifier of the recording (the run's name).
+    """
+
+    def __init__(self, path: Path, model: mujoco.MjModel, limits: WorkspaceLimits, stroke_range: np.ndarray, recording_id: str) -> None:
+        self._rec = rr.RecordingStream("cuebench", recording_id=recording_id, send_properties=False)
+        self._rec.save(str(path), default_blueprint=blueprint())
+        self._limits = limits
+        self._strokes = stroke_range
+        self._first_time: float | None = None
+        self._last_time = 0.0
+        self._log_static(model)
+
+    def _log_static(self, model: mujoco.MjModel) -> None:
+        rec = self._rec
+        for c in CHANNELS:
+            rec.log(f"/cues/{c}/target", rr.SeriesLines(names="target (perceived)", colors=[[31, 119, 180]]), static=True)
+            rec.log(f"/cues/{c}/platform", rr.SeriesLines(names="platform (perceived)", colors=[[255, 127, 14]]), static=True)
+        for d in DOF_NAMES:
+            unit = "deg" if d in _ANGULAR else "m"
+            rec.log(f"/dof/{d}/position", rr.SeriesLines(names=f"measured [{unit}]"), static=True)
+            rec.log(f"/dof/{d}/command", rr.SeriesLines(names=f"setpoint [{unit}]"), static=True)
+            for side in ("limit_low", "limit_high"):
+                rec.log(f"/dof/{d}/{side}", rr.SeriesLines(names="Table 1", colors=[[200, 40, 40]]), static=True)
+        for a in ACTUATORS:
+            rec.log(f"/actuators/{a}/position", rr.SeriesLines(names="position"), static=True)
+        rec.log("/solver/time_ms", rr.SeriesLines(names="solve time [ms]"), static=True)
+        rec.log("/solver/status", rr.SeriesPoints(names="status (0 ok, 1 fallback, 2 hold)"), static=True)
+        rec.log("/rig", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for body in ("base", *MOVING_BODIES):
+            body_id = model.body(body).id
+            for geom in range(model.ngeom):
+                if model.geom_bodyid[geom] != body_id:
+                    continue
+                shape = _geom_archetype(model, geom)
+                if shape is None:
+                    continue
+                path = f"/rig/{body}/{model.geom(geom).name}"
+                quat = model.geom_quat[geom]
+                rec.log(path, rr.Transform3D(translation=model.geom_pos[geom], quaternion=[quat[1], quat[2], quat[3], quat[0]]), static=True)
+                rec.log(path, shape, static=True)
+
+    def write(self, rows: np.ndarray, body_frames: np.ndarray, leg_ends: np.ndarray) -> None:
+        """Log one chunk of trace rows.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray
+            Trace rows, (n, columns), see :mod:`scenarios.trace`.
+        body_frames : numpy.ndarray
+            Poses of :data:`~platform_model.rig.MOVING_BODIES`, (n, bodies, 7): position and
+            quaternion (w, x, y, z), ground frame.
+        leg_ends : numpy.ndarray
+            Base and top anchor of each jack, (n, 3, 2, 3), ground frame [m].
+        """
+        rec = self._rec
+        time = rows[:, COLUMN_INDEX["time_s"]]
+        if self._first_time is None:
+            self._first_time = float(time[0])
+        self._last_time = float(time[-1])
+        index = [rr.TimeColumn("time", duration=time)]
+
+        def scalars(path: str, values: np.ndarray) -> None:
+            rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=values))
+
+        for c in CHANNELS:
+            scalars(f"/cues/{c}/target", rows[:, COLUMN_INDEX[f"target_perceived_{c}"]])
+            scalars(f"/cues/{c}/platform", rows[:, COLUMN_INDEX[f"platform_perceived_{c}"]])
+        for d in DOF_NAMES:
+            scalars(f"/dof/{d}/position", _display(d, rows[:, COLUMN_INDEX[f"pos_{d}"]]))
+            scalars(f"/dof/{d}/command", _display(d, rows[:, COLUMN_INDEX[f"cmd_{d}"]]))
+        for k, a in enumerate(ACTUATORS):
+            name = a.removesuffix("_actuator")
+            scalars(f"/actuators/{a}/position", _display("yaw" if name == "yaw" else "x", rows[:, COLUMN_INDEX[f"act_{name}"]]))
+        scalars("/solver/time_ms", 1e3 * rows[:, COLUMN_INDEX["solve_time_s"]])
+        scalars("/solver/status", rows[:, COLUMN_INDEX["solver_status"]])
+        for b, body in enumerate(MOVING_BODIES):
+            quat = body_frames[:, b, 3:]
+            rec.send_columns(
+                f"/rig/{body}",
+                indexes=index,
+                columns=rr.Transform3D.columns(translation=body_frames[:, b, :3], quaternion=quat[:, [1, 2, 3, 0]]),
+            )
+        for j, jack in enumerate(JACKS):
+            rec.send_columns(f"/rig/legs/{jack}", indexes=index, columns=rr.LineStrips3D.columns(strips=list(leg_ends[:, j])))
+
+    def close(self) -> None:
+        """Draw the limit lines over the whole run, flush and close the file."""
+        if self._first_time is not None:
+            ends = np.array([self._first_time, self._last_time])
+            index = [rr.TimeColumn("time", duration=ends)]
+            for i, d in enumerate(DOF_NAMES):
+                bound = float(_display(d, np.array(self._limits.position[i])))
+                for side, sign in (("limit_low", -1.0), ("limit_high", 1.0)):
+                    self._rec.send_columns(f"/dof/{d}/{side}", indexes=index, columns=rr.Scalars.columns(scalars=np.full(2, sign * bound)))
+            for k, a in enumerate(ACTUATORS):
+                low, high = _display("yaw" if a == "yaw_actuator" else "x", self._strokes[k])
+                for side, value in (("stroke_low", low), ("stroke_high", high)):
+                    self._rec.send_columns(f"/actuators/{a}/{side}", indexes=index, columns=rr.Scalars.columns(scalars=np.full(2, value)))
+        self._rec.flush()
+        self._rec.disconnect()

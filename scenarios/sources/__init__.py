@@ -1,0 +1,1 @@
+"""Vehicle motion sources: lap files in several formats and synthetic manoeuvres."""

@@ -1,0 +1,290 @@
+"""Lap files: the generic CSV format, column maps for other files, and named presets.
+
+Generic format (``--format csv``): columns ``time_s, a_x, a_y, a_z`` (eye-point acceleration
+in the vehicle frame, gravity excluded [m/s^2]), ``w_x, w_y, w_z`` [rad/s], and optionally
+``roll, pitch`` (vehicle attitude [rad], Z-Y'-X'') with which gravity is put back into the
+vehicle frame (a level road without them). Other columns are ignored.
+
+Any other CSV is read through a :class:`ColumnMap` (``--map FILE.toml``): per channel the
+column, its unit and sign (or a product of two columns), whether the acceleration already
+contains gravity, the time column and unit. The presets below are column maps for formats
+met in practice; each documents how its axes map onto ISO 8855 (x forward, y left, z up).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from scenarios.errors import InputError
+from scenarios.sources import validation
+from scenarios.sources.motion import VehicleMotion, level_road_specific_force
+from scenarios.sources.table import Table, read_table
+
+UNITS: dict[str, float] = {
+    "m/s^2": 1.0,
+    "g": 9.80665,
+    "rad/s": 1.0,
+    "deg/s": math.pi / 180.0,
+    "rad": 1.0,
+    "deg": math.pi / 180.0,
+    "s": 1.0,
+    "ms": 1e-3,
+    "us": 1e-6,
+    "m/s": 1.0,
+    "km/h": 1.0 / 3.6,
+}
+"""Units a column map may name, and their factor to SI."""
+
+
+@dataclass(frozen=True)
+class Channel:
+    """Where one channel comes from.
+
+    Parameters
+    ----------
+    column : str or None
+        Column name; ``None`` means the channel is zero (not logged).
+    unit : str
+        Unit of the column, a key of :data:`UNITS`.
+    sign : float
+        +1 or -1, to flip an axis onto ISO 8855.
+    times : str or None
+        Optional second column multiplied in (e.g. lateral acceleration = speed x yaw rate
+        for a log without it).
+    times_unit : str
+        Unit of the ``times`` column, a key of :data:`UNITS`; ``unit`` is then the unit of
+        the first column.
+    """
+
+    column: str | None = None
+    unit: str = "m/s^2"
+    sign: float = 1.0
+    times: str | None = None
+    times_unit: str = "rad/s"
+
+    def __post_init__(self) -> None:
+        for unit in (self.unit, self.times_unit):
+            if unit not in UNITS:
+                raise InputError(f"unknown unit '{unit}'", fix=f"use one of {', '.join(UNITS)}")
+        if self.sign not in (1.0, -1.0):
+            raise InputError(f"sign must be +1 or -1, got {self.sign}")
+
+    def values(self, table: Table, n: int) -> np.ndarray:
+        """The channel in SI units, (n,)."""
+        if self.column is None:
+            return np.zeros(n)
+        out = self.sign * UNITS[self.unit] * table.numbers(self.column)
+        if self.times is not None:
+            out = out * UNITS[self.times_unit] * table.numbers(self.times)
+        return out
+
+
+def _acc(column: str | None, sign: float = 1.0, unit: str = "m/s^2", times: str | None = None) -> Channel:
+    return Channel(column, unit, sign, times, "rad/s")
+
+
+def _rate(column: str | None, sign: float = 1.0, unit: str = "rad/s") -> Channel:
+    return Channel(column, unit, sign)
+
+
+@dataclass(frozen=True)
+class ColumnMap:
+    """How a CSV file's columns become the eye-point motion (ISO 8855, SI).
+
+    Parameters
+    ----------
+    time, time_unit : str
+        Time column and its unit.
+    a_x, a_y, a_z : Channel
+        Acceleration (or specific force, if ``gravity_included``) channels, vehicle frame.
+    w_x, w_y, w_z : Channel
+        Angular velocity channels, vehicle frame.
+    roll, pitch : Channel or None
+        Vehicle attitude, used to put gravity back when it is not included.
+    gravity_included : bool
+        True if the accelerations are accelerometer readings (specific force).
+    comment_prefix : str or None
+        Prefix stripped from the header line.
+    drop_leading_gap_s : float or None
+        Drop samples at the start that are separated from the rest by a gap longer than
+        this [s] (stale first packets of a telemetry stream); reported.
+    name : str
+        Name of the format, for messages.
+    """
+
+    time: str = "time_s"
+    time_unit: str = "s"
+    a_x: Channel = field(default_factory=lambda: _acc("a_x"))
+    a_y: Channel = field(default_factory=lambda: _acc("a_y"))
+    a_z: Channel = field(default_factory=lambda: _acc("a_z"))
+    w_x: Channel = field(default_factory=lambda: _rate("w_x"))
+    w_y: Channel = field(default_factory=lambda: _rate("w_y"))
+    w_z: Channel = field(default_factory=lambda: _rate("w_z"))
+    roll: Channel | None = field(default_factory=lambda: _rate("roll", unit="rad"))
+    pitch: Channel | None = field(default_factory=lambda: _rate("pitch", unit="rad"))
+    gravity_included: bool = False
+    comment_prefix: str | None = None
+    drop_leading_gap_s: float | None = None
+    name: str = "csv"
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "ColumnMap":
+        """Load a column map from a TOML file (tables ``[a_x]`` ... with column, unit, sign)."""
+        try:
+            data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise InputError(f"cannot read the column map ({exc})", source=str(path)) from None
+        known = {f.name for f in fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise InputError(f"unknown keys {sorted(unknown)}", source=str(path), fix=f"known keys: {sorted(known)}")
+        kwargs = {}
+        for key, value in data.items():
+            if isinstance(value, dict):
+                try:
+                    kwargs[key] = Channel(**value)
+                except TypeError as exc:
+                    raise InputError(f"[{key}]: {exc}", source=str(path)) from None
+            else:
+                kwargs[key] = value
+        return replace(cls(name=Path(path).stem), **kwargs)
+
+
+GENERIC = ColumnMap()
+"""The project's own format (also that of the embedded default lap)."""
+
+FORZA = ColumnMap(
+    time="TimestampMS",
+    time_unit="ms",
+    # Forza "data out", car frame: X right, Y up, Z forward (a left-handed frame). Checked on
+    # a Laguna Seca lap: AccelerationZ follows d(Speed)/dt; AccelerationX is positive where the
+    # left-side suspension compresses (centripetal force to the right); AngularVelocityY
+    # integrates to -2 pi over the (anticlockwise) lap. Vectors map as (Z, -X, Y); angular
+    # velocities, as pseudo-vectors of a left-handed frame, as (-Z, X, -Y).
+    a_x=_acc("AccelerationZ"),
+    a_y=_acc("AccelerationX", -1.0),
+    a_z=_acc("AccelerationY"),
+    w_x=_rate("AngularVelocityZ", -1.0),
+    w_y=_rate("AngularVelocityX"),
+    w_z=_rate("AngularVelocityY", -1.0),
+    # Forza Pitch is negative climbing (nose up), as ISO; Roll follows AngularVelocityZ.
+    roll=_rate("Roll", -1.0, unit="rad"),
+    pitch=_rate("Pitch", unit="rad"),
+    drop_leading_gap_s=1.0,
+    name="forza",
+)
+"""Forza Motorsport / Horizon "data out" CSV (accelerations without gravity)."""
+
+TUM = ColumnMap(
+    time="time_s",
+    a_x=_acc("ax_mps2"),
+    a_y=_acc("ay_mps2"),
+    a_z=_acc(None),
+    w_x=_rate(None),
+    w_y=_rate(None),
+    w_z=_rate("dPsi_radps"),
+    roll=None,
+    pitch=None,
+    name="tum",
+)
+"""TUM sim_vehicle_dynamics test scenarios (ISO 8855 already; level road; no roll/pitch logged)."""
+
+IAC = ColumnMap(
+    time="time(s)",
+    a_x=_acc("ax(m/s^2)"),
+    a_y=_acc("vx(m/s)", unit="m/s", times="omega(rad/s)"),  # not logged: a_y ~ vx * yaw rate (steady turn)
+    a_z=_acc(None),
+    w_x=_rate(None),
+    w_y=_rate(None),
+    w_z=_rate("omega(rad/s)"),
+    roll=None,  # the logged roll column is corrupt
+    pitch=None,
+    comment_prefix="#",
+    name="iac",
+)
+"""Indy Autonomous Challenge logs of linklab-uva/deep-dynamics (ISO 8855; level road)."""
+
+FORMATS: dict[str, ColumnMap] = {"csv": GENERIC, "forza": FORZA, "tum": TUM, "iac": IAC}
+"""Named lap formats for ``--format``."""
+
+
+@dataclass(frozen=True)
+class ImportedLap:
+    """A lap file read into eye-point motion, with what the importer had to say.
+
+    Parameters
+    ----------
+    motion : VehicleMotion
+        The motion at the file's own sampling.
+    notes : tuple of str
+        Repairs made and warnings.
+    """
+
+    motion: VehicleMotion
+    notes: tuple[str, ...]
+
+
+def read_lap(path: str | Path, column_map: ColumnMap = GENERIC) -> ImportedLap:
+    """Read a lap file through a column map, validating it.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The CSV file.
+    column_map : ColumnMap
+        How its columns map onto the motion (the generic format by default).
+
+    Returns
+    -------
+    ImportedLap
+        The eye-point motion (specific force with gravity, angular velocity; ISO 8855)
+        at the file's sampling, and notes on repairs and warnings.
+
+    Raises
+    ------
+    InputError
+        Naming the file, the column, the line and the fix.
+    """
+    source = str(path)
+    table = read_table(path, column_map.comment_prefix)
+    time = UNITS[column_map.time_unit] * table.numbers(column_map.time)
+    lines = table.lines
+    keep = slice(None)
+    notes: list[str] = []
+    if column_map.drop_leading_gap_s is not None and len(time) > 2:
+        gaps = np.flatnonzero(np.diff(time[: min(len(time), 50)]) > column_map.drop_leading_gap_s)
+        if gaps.size:
+            first = int(gaps[-1]) + 1
+            keep = slice(first, None)
+            notes.append(f"{source}: dropped {first} sample(s) before a {time[first] - time[first - 1]:.1f} s gap at the start")
+    time = time[keep]
+    lines = lines[keep]
+    notes += validation.check_time(time, source, column_map.time, lines)
+
+    n_all = len(table.rows)
+    acc = np.column_stack([getattr(column_map, c).values(table, n_all)[keep] for c in ("a_x", "a_y", "a_z")])
+    rates = np.column_stack([getattr(column_map, c).values(table, n_all)[keep] for c in ("w_x", "w_y", "w_z")])
+    for i, c in enumerate(("a_x", "a_y", "a_z")):
+        validation.check_acceleration(acc[:, i], source, getattr(column_map, c).column or c, lines)
+    for i, c in enumerate(("w_x", "w_y", "w_z")):
+        validation.check_angular_velocity(rates[:, i], source, getattr(column_map, c).column or c, lines)
+
+    if column_map.gravity_included:
+        if column_map.a_z.unit == "m/s^2":
+            validation.check_gravity_axis(acc[:, 2], source, column_map.a_z.column or "a_z")
+        specific_force = acc
+    else:
+        attitude = [
+            channel.values(table, n_all)[keep] if channel is not None and table.has(channel.column or "") else None
+            for channel in (column_map.roll, column_map.pitch)
+        ]
+        specific_force = level_road_specific_force(acc, *attitude)
+    if column_map.a_x.unit == "m/s^2":
+        notes += validation.small_acceleration_note(acc[:, 0], acc[:, 1], source)
+    motion = VehicleMotion(time - time[0], specific_force, rates, Path(source).name)
+    return ImportedLap(motion, tuple(notes))

@@ -1,0 +1,129 @@
+"""Checks of imported lap data: the time axis and physically plausible values.
+
+Documented bounds:
+
+- a *gap* is a sampling interval longer than :data:`GAP_FACTOR` times the file's median
+  interval. Gaps up to :data:`MAX_REPAIR_GAP_S` are repaired by linear interpolation
+  (the resampler does it) and reported; longer gaps are an error, because inventing
+  more than a quarter of a second of driving would be a false cue;
+- an acceleration beyond :data:`MAX_ACCELERATION` (10 g) or an angular velocity beyond
+  :data:`MAX_ANGULAR_VELOCITY` (10 rad/s, 573 deg/s) is not a car: almost always a unit
+  mistake, reported with the likely fix;
+- a vertical specific force whose mean is near 1 in a file said to be in m/s^2 and to
+  include gravity is a file in g.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from scenarios.errors import InputError
+
+GAP_FACTOR = 3.0
+"""An interval longer than this many median intervals is a gap [-]."""
+
+MAX_REPAIR_GAP_S = 0.25
+"""Longest gap that is interpolated (and reported) instead of refused [s]."""
+
+MAX_ACCELERATION = 98.1
+"""Largest plausible acceleration of a car's eye point, 10 g [m/s^2]."""
+
+MAX_ANGULAR_VELOCITY = 10.0
+"""Largest plausible angular velocity of a car body [rad/s]."""
+
+SMALL_ACCELERATION = 1.6
+"""A driven lap whose peak horizontal acceleration stays below this is probably in g [m/s^2]."""
+
+
+def check_time(time_s: np.ndarray, source: str, column: str, lines: list[int]) -> list[str]:
+    """Validate a time axis; return notes on the repairs it needs.
+
+    Parameters
+    ----------
+    time_s : numpy.ndarray
+        Time stamps converted to seconds, (N,).
+    source, column : str
+        File and column, for messages.
+    lines : list of int
+        File line of each sample.
+
+    Returns
+    -------
+    list of str
+        Notes on gaps that will be interpolated.
+
+    Raises
+    ------
+    InputError
+        Too few samples, duplicated or decreasing time stamps, or a gap too long to repair.
+    """
+    if len(time_s) < 2:
+        raise InputError("fewer than two samples", source=source, fix="a lap needs at least two time stamps")
+    dt = np.diff(time_s)
+    bad = np.flatnonzero(dt <= 0.0)
+    if bad.size:
+        k = int(bad[0])
+        kind = "duplicated" if dt[k] == 0.0 else "goes backwards"
+        raise InputError(
+            f"time stamp {kind} ({time_s[k]:.6g} then {time_s[k + 1]:.6g})",
+            source=source, column=column, row=lines[k + 1],
+            fix="time must increase strictly; remove repeated rows or sort the file by time",
+        )
+    median = float(np.median(dt))
+    notes = []
+    for k in np.flatnonzero(dt > GAP_FACTOR * median):
+        gap = float(dt[k])
+        if gap > MAX_REPAIR_GAP_S:
+            raise InputError(
+                f"a gap of {gap:.3f} s in the time stamps (median interval {median:.4f} s)",
+                source=source, column=column, row=lines[k + 1],
+                fix=f"gaps up to {MAX_REPAIR_GAP_S} s are interpolated; cut the file at the gap or fill it",
+            )
+        notes.append(f"{source}: interpolated a gap of {gap:.3f} s before line {lines[k + 1]}")
+    return notes
+
+
+def check_acceleration(values: np.ndarray, source: str, column: str, lines: list[int]) -> None:
+    """Refuse accelerations no car produces (unit mistakes)."""
+    k = int(np.argmax(np.abs(values)))
+    if abs(values[k]) > MAX_ACCELERATION:
+        raise InputError(
+            f"acceleration of {values[k]:.1f} m/s^2 ({values[k] / 9.81:.0f} g) is beyond any car",
+            source=source, column=column, row=lines[k],
+            fix="check the unit of this column (m/s^2, g, or mm/s^2?) in the column map",
+        )
+
+
+def check_angular_velocity(values: np.ndarray, source: str, column: str, lines: list[int]) -> None:
+    """Refuse angular velocities no car body produces (deg/s given as rad/s)."""
+    k = int(np.argmax(np.abs(values)))
+    if abs(values[k]) > MAX_ANGULAR_VELOCITY:
+        raise InputError(
+            f"angular velocity of {values[k]:.1f} rad/s is beyond any car body",
+            source=source, column=column, row=lines[k],
+            fix="this looks like deg/s; set unit = 'deg/s' for this column",
+        )
+
+
+def check_gravity_axis(f_z: np.ndarray, source: str, column: str) -> None:
+    """A file that includes gravity, in m/s^2, must average near +9.81 on z."""
+    mean = float(np.mean(f_z))
+    if 0.5 < abs(mean) < 1.5:
+        raise InputError(
+            f"vertical specific force averages {mean:.2f} m/s^2: this looks like g, not m/s^2",
+            source=source, column=column, fix="set unit = 'g' for the acceleration columns",
+        )
+    if abs(mean - 9.81) > 3.0:
+        raise InputError(
+            f"vertical specific force averages {mean:.2f} m/s^2, not about +9.81",
+            source=source, column=column,
+            fix="check gravity_included, the unit, and the sign of the vertical axis (z must point up)",
+        )
+
+
+def small_acceleration_note(a_x: np.ndarray, a_y: np.ndarray, source: str) -> list[str]:
+    """A note (not an error: calm driving exists) when horizontal accelerations look like g."""
+    peak = float(np.max(np.hypot(a_x, a_y)))
+    if 0.0 < peak < SMALL_ACCELERATION:
+        return [f"{source}: peak horizontal acceleration is only {peak:.2f} m/s^2; if the file is in g, set unit = 'g'"]
+    return []

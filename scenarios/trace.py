@@ -1,0 +1,174 @@
+"""The run trace: one row per control step, SI units, written to ``trace.parquet`` as it goes.
+
+Every column is documented in :data:`COLUMNS` (name, unit, meaning); ``docs/trace.md`` is
+generated from it (``python -m scenarios.trace``) and a test keeps them in step. Rows are
+written in row groups of ``chunk_rows`` steps, so an interrupted run keeps every step up
+to the last flush, and the runner flushes the rest on its way out.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from cueing.vestibular import CHANNELS
+from platform_model.limits import DOF_NAMES
+from platform_model.rig import ACTUATORS
+
+
+@dataclass(frozen=True)
+class Column:
+    """One trace column: its name, unit and meaning."""
+
+    name: str
+    unit: str
+    meaning: str
+
+
+def _unit(channel: str) -> str:
+    return "m/s^2" if channel.startswith("f_") else "rad/s"
+
+
+def _dof_unit(dof: str, order: int) -> str:
+    base = "m" if dof in ("x", "y", "z") else "rad"
+    return base + ("", "/s", "/s^2")[order]
+
+
+def _columns() -> tuple[Column, ...]:
+    cols = [Column("time_s", "s", "time at the start of the control step")]
+    for c in CHANNELS:
+        u = _unit(c)
+        what = "specific force (with gravity)" if c.startswith("f_") else "angular velocity"
+        cols += [
+            Column(f"vehicle_{c}", u, f"vehicle {what} at the eye point, vehicle frame"),
+            Column(f"target_{c}", u, "the vehicle stimulus after per-channel scaling and limiting (what the driver should feel)"),
+            Column(f"target_perceived_{c}", u, "vestibular perception of the target, relative to rest"),
+            Column(f"platform_{c}", u, "eye-point sensor in the plant (accelerometer or gyro), cockpit frame"),
+            Column(f"platform_perceived_{c}", u, "vestibular perception of the platform sensor, relative to rest"),
+        ]
+    for d in DOF_NAMES:
+        cols += [
+            Column(f"cmd_{d}", _dof_unit(d, 0), "DOF setpoint sent to the plant (after the safety envelope)"),
+            Column(f"pos_{d}", _dof_unit(d, 0), "DOF position measured in the plant (Z-Y'-X'' angles)"),
+            Column(f"vel_{d}", _dof_unit(d, 1), "DOF velocity measured in the plant"),
+            Column(f"acc_{d}", _dof_unit(d, 2), "DOF acceleration measured in the plant"),
+        ]
+    for a in ACTUATORS:
+        name = a.removesuffix("_actuator")
+        unit = "rad" if name == "yaw" else "m"
+        cols.append(Column(f"act_{name}", unit, f"{a} position (jacks: pin-to-pin length)"))
+        cols.append(Column(f"force_{name}", "N m" if name == "yaw" else "N", f"{a} force"))
+    cols += [
+        Column("solve_time_s", "s", "wall time of the optimiser in this step (0 for filter algorithms)"),
+        Column("solver_status", "-", "0 ok, 1 fallback to the shifted previous plan, 2 hold"),
+        Column("solver_iterations", "-", "optimiser iterations in this step"),
+    ]
+    cols += [Column(f"envelope_{d}", "-", f"1 when the safety envelope changed the requested {d}") for d in DOF_NAMES]
+    cols += [
+        Column("envelope_stroke_limited", "-", "1 when the envelope scaled heave/roll/pitch back to the jack strokes"),
+        Column("envelope_fault", "-", "1 once a fault has latched and the platform returns to neutral"),
+    ]
+    return tuple(cols)
+
+
+COLUMNS: tuple[Column, ...] = _columns()
+"""All trace columns, in file order."""
+
+COLUMN_INDEX: dict[str, int] = {c.name: i for i, c in enumerate(COLUMNS)}
+"""Position of each column in a row."""
+
+
+def group(prefix: str, names: tuple[str, ...]) -> np.ndarray:
+    """Indices of the columns ``prefix + name`` for each name (e.g. all ``cmd_`` columns)."""
+    return np.array([COLUMN_INDEX[f"{prefix}{n}"] for n in names])
+
+
+class TraceWriter:
+    """Collects rows and writes them to a Parquet file in row groups.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        Output file.
+    metadata : dict of str to str
+        Key-value metadata stored in the file (scenario name, configuration).
+    chunk_rows : int
+        Rows per row group (flush interval).
+    finish : callable, optional
+        Called on each chunk of rows, in place, before it is written (the runner fills in
+        the columns that need a whole chunk, such as the platform perception).
+    """
+
+    def __init__(
+        self, path: Path, metadata: dict[str, str], chunk_rows: int = 1000, finish: Callable[[np.ndarray], None] | None = None
+    ) -> None:
+        self.path = Path(path)
+        self._finish = finish
+        self._schema = pa.schema([pa.field(c.name, pa.float64(), metadata={"unit": c.unit}) for c in COLUMNS], metadata=metadata)
+        self._writer = pq.ParquetWriter(self.path, self._schema)
+        self._chunk = np.empty((chunk_rows, len(COLUMNS)))
+        self._filled = 0
+        self.rows_written = 0
+
+    def row(self) -> np.ndarray:
+        """The next row to fill in place (a view); call :meth:`commit` when it is complete."""
+        return self._chunk[self._filled]
+
+    def commit(self) -> np.ndarray | None:
+        """Finish the current row; when the chunk is full, write it and return it."""
+        self._filled += 1
+        if self._filled == len(self._chunk):
+            return self.flush()
+        return None
+
+    def flush(self) -> np.ndarray | None:
+        """Write the completed rows; return them (or None if there were none)."""
+        if not self._filled:
+            return None
+        rows = self._chunk[: self._filled].copy()
+        if self._finish is not None:
+            self._finish(rows)
+        self._writer.write_table(pa.Table.from_arrays([pa.array(rows[:, i]) for i in range(rows.shape[1])], schema=self._schema))
+        self.rows_written += self._filled
+        self._filled = 0
+        return rows
+
+    def close(self) -> None:
+        """Flush and close the file."""
+        self.flush()
+        self._writer.close()
+
+
+def read_trace(path: str | Path) -> pa.Table:
+    """Read a ``trace.parquet`` back as a pyarrow table."""
+    return pq.read_table(path)
+
+
+def read_column(path: str | Path, name: str) -> np.ndarray:
+    """Read one column of a ``trace.parquet`` (without loading the others)."""
+    return pq.ParquetFile(path).read(columns=[name]).column(0).to_numpy()
+
+
+def markdown() -> str:
+    """The trace schema as a Markdown table (the body of ``docs/trace.md``)."""
+    lines = [
+        "# `trace.parquet` columns",
+        "",
+        "One row per control step (10 ms), SI units, radians. Generated from `scenarios/trace.py`",
+        "(`python -m scenarios.trace > docs/trace.md`). Channels `f_x, f_y, f_z` are specific force",
+        "(`+9.81` on z at rest), `w_x, w_y, w_z` angular velocity; DOFs are `x, y, z, roll, pitch, yaw`.",
+        "",
+        "| column | unit | meaning |",
+        "|---|---|---|",
+    ]
+    lines += [f"| `{c.name}` | {c.unit} | {c.meaning} |" for c in COLUMNS]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    print(markdown(), end="")

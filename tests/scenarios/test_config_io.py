@@ -1,0 +1,62 @@
+import pytest
+
+from cueing.mpc.config import MpcConfig
+from scenarios.config_io import apply_overrides, from_dict, parse_value, to_dict
+from scenarios.errors import InputError
+from scenarios.scenario import MpcSpec, WashoutSpec, library, load_scenario, scenario_from_dict
+from scenarios.sources.lap import LapFile
+from scenarios.sources.synthetic import Braking
+
+
+def test_overrides_and_values():
+    assert parse_value("true") is True and parse_value("[1, 2.5]") == [1, 2.5] and parse_value("abc") == "abc"
+    data = apply_overrides({"a": {"b": 1}}, ["a.b=2", "a.c.d='x'", "e=[1,2]"])
+    assert data == {"a": {"b": 2, "c": {"d": "x"}}, "e": [1, 2]}
+    with pytest.raises(InputError, match="key=value"):
+        apply_overrides({}, ["nokey"])
+
+
+def test_nested_dataclasses_from_dicts_and_back():
+    config = from_dict(MpcConfig, {"preview": True, "weights": {"velocity": [1, 2, 3]}, "tilt_rate_limit_deg_s": None})
+    assert config.preview and config.weights.velocity == (1.0, 2.0, 3.0) and config.tilt_rate_limit_deg_s is None
+    assert from_dict(MpcConfig, to_dict(config)) == config
+
+
+def test_unknown_keys_name_the_closest_field():
+    with pytest.raises(InputError, match="did you mean preview"):
+        from_dict(MpcConfig, {"previw": True}, "algorithm.mpc")
+    with pytest.raises(InputError, match="expected a number"):
+        from_dict(MpcConfig, {"platform_delay_s": "fast"})
+    with pytest.raises(InputError, match="must be"):
+        from_dict(MpcConfig, {"limit_margin": 3.0})
+
+
+def test_every_shipped_scenario_loads():
+    names = library()
+    assert {"lap", "braking", "slalom", "sine-sweep"} <= set(names)
+    for name in names:
+        scenario = load_scenario(name)
+        assert scenario.name == name and scenario.description
+
+
+def test_scenario_types_and_overrides():
+    lap = load_scenario("lap", ["algorithm.mpc.preview=true", "duration_s=10"])
+    assert isinstance(lap.source, LapFile) and isinstance(lap.algorithm, MpcSpec)
+    assert lap.algorithm.config.preview and lap.duration_s == 10.0
+    assert isinstance(load_scenario("braking").source, Braking)
+    assert isinstance(load_scenario("lap-washout").algorithm, WashoutSpec)
+    other = load_scenario("lap", lap="some.csv", lap_format="forza")
+    assert other.source == LapFile(path="some.csv", format="forza")
+
+
+def test_bad_scenarios_are_explained():
+    with pytest.raises(InputError, match="no scenario"):
+        load_scenario("no-such-scenario")
+    with pytest.raises(InputError, match="source.type"):
+        scenario_from_dict({"source": {"type": "teleport"}})
+    with pytest.raises(InputError, match="no \\[source\\]"):
+        scenario_from_dict({})
+    with pytest.raises(InputError, match="unknown top-level"):
+        scenario_from_dict({"source": {"type": "lap"}, "algorithim": {}})
+    with pytest.raises(InputError, match="reference_point"):
+        scenario_from_dict({"source": {"type": "lap"}, "algorithm": {"reference_point": "nose"}})
