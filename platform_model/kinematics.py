@@ -92,6 +92,7 @@ class RigKinematics:
             (tuple(map(float, anchor)), tuple(map(float, offset)))
             for anchor, offset in zip(geometry.top_anchors, offsets)
         ]
+        self._neutral = tuple(float(v) for v in self.neutral_lengths)
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> "RigKinematics":
@@ -138,6 +139,18 @@ class RigKinematics:
         """
         return np.array([leg[0] for leg in self._legs(pose[2], pose[3], pose[4])])
 
+    def extensions(self, z: float, roll: float, pitch: float) -> tuple[float, ...]:
+        """Jack extensions [m] for heave ``z`` [m], ``roll`` and ``pitch`` [rad], as plain floats."""
+        (a,), (b,), (c,) = self._legs(z, roll, pitch)
+        n = self._neutral
+        return a - n[0], b - n[1], c - n[2]
+
+    def jack_states(self, z: float, roll: float, pitch: float) -> tuple[tuple[float, float, float, float], ...]:
+        """Per jack: extension [m] and its derivatives by z [m/m], roll and pitch [m/rad], as floats."""
+        (l0, z0, r0, p0), (l1, z1, r1, p1), (l2, z2, r2, p2) = self._legs(z, roll, pitch, derivatives=True)
+        n = self._neutral
+        return (l0 - n[0], z0, r0, p0), (l1 - n[1], z1, r1, p1), (l2 - n[2], z2, r2, p2)
+
     def jack_extensions(self, pose: np.ndarray) -> np.ndarray:
         """Extension of each jack from its neutral length for ``pose``.
 
@@ -169,6 +182,22 @@ class RigKinematics:
         legs = self._legs(pose[2], pose[3], pose[4])
         return np.array([pose[0], pose[1], pose[5], legs[0][0], legs[1][0], legs[2][0]])
 
+    def evaluate(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`actuator_positions` and :meth:`jacobian` at once (one pass over the legs)."""
+        (l0, z0, r0, p0), (l1, z1, r1, p1), (l2, z2, r2, p2) = self._legs(pose[2], pose[3], pose[4], derivatives=True)
+        positions = np.array([pose[0], pose[1], pose[5], l0, l1, l2])
+        jac = np.array(
+            [
+                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+                [0.0, 0.0, z0, r0, p0, 0.0],
+                [0.0, 0.0, z1, r1, p1, 0.0],
+                [0.0, 0.0, z2, r2, p2, 0.0],
+            ]
+        )
+        return positions, jac
+
     def jacobian(self, pose: np.ndarray) -> np.ndarray:
         """Derivative of :meth:`actuator_positions` with respect to the pose.
 
@@ -182,10 +211,7 @@ class RigKinematics:
         numpy.ndarray
             (6, 6) matrix J with ``d(actuators) = J d(pose)``.
         """
-        jac = np.zeros((6, 6))
-        jac[0, 0] = jac[1, 1] = jac[2, 5] = 1.0
-        jac[3:, 2:5] = [leg[1:] for leg in self._legs(pose[2], pose[3], pose[4], derivatives=True)]
-        return jac
+        return self.evaluate(pose)[1]
 
     def stroke_matrix(self) -> np.ndarray:
         """Linearisation of the jack extensions in (z, roll, pitch) at neutral.

@@ -16,6 +16,7 @@ so it reads ``f_z = +9.81`` at rest.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -66,6 +67,10 @@ class PlantState:
     eye_orientation: np.ndarray
 
 
+_UNCLAMPED = np.zeros(6, dtype=bool)
+_UNCLAMPED.flags.writeable = False
+
+
 def _hermite_basis(substeps: int) -> np.ndarray:
     """Cubic Hermite basis at the ends of the physics substeps of one period, (substeps, 4)."""
     tau = np.arange(1, substeps + 1) / substeps
@@ -113,15 +118,22 @@ class PlatformPlant:
         self._actuators = np.array([model.actuator(a).id for a in ACTUATORS])
         self._ctrl_low = model.actuator_ctrlrange[self._actuators, 0].copy()
         self._ctrl_high = model.actuator_ctrlrange[self._actuators, 1].copy()
-        self._sensor = {
-            key: slice(model.sensor(name).adr[0], model.sensor(name).adr[0] + model.sensor(name).dim[0])
-            for key, name in SENSORS.items()
-        }
+        adr = {key: int(model.sensor(name).adr[0]) for key, name in SENSORS.items()}
+        # the eye sensors sit next to each other (specific force, angular velocity, orientation):
+        # one copy, three views
+        start = adr["specific_force"]
+        if [adr["angular_velocity"], adr["orientation"]] != [start + 3, start + 6]:
+            raise ValueError("rig.xml must list the eye sensors together: accelerometer, gyro, framequat")
+        self._sensor_span = slice(start, start + 10)
+        if list(self._actuators) != list(range(len(ACTUATORS))):
+            raise ValueError("rig.xml must declare the actuators in the order of platform_model.rig.ACTUATORS")
         self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
         self._leg_sites = np.array([[model.site(f"{j}_base").id, model.site(f"{j}_top").id] for j in JACKS])
         self._substeps = config.substeps
         self._basis = _hermite_basis(self._substeps)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
+        self._knots = np.zeros((4, len(ACTUATORS)))
+        self._sensor_flag = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self._last_target = np.zeros(len(ACTUATORS))
         self._last_rate = np.zeros(len(ACTUATORS))
 
@@ -161,21 +173,29 @@ class PlatformPlant:
             What the workspace clamp changed (the plant never passes an out-of-range
             target to the servos silently).
         """
-        report = self.workspace.clamp(pose)
-        target = self.kinematics.actuator_positions(report.applied)
+        pose = np.asarray(pose, dtype=float)
+        target, jacobian = self.kinematics.evaluate(pose) if pose.shape == (6,) else (None, None)
+        if target is not None and self.workspace.contains(pose.tolist(), target[3:].tolist()):
+            report = ClampReport(pose.copy(), pose.copy(), _UNCLAMPED, False)  # nothing to clamp
+        else:
+            report = self.workspace.clamp(pose)  # raises on a non-finite pose
+            target, jacobian = self.kinematics.evaluate(report.applied)
         period = self.config.control_period_s
         if pose_rate is None:
             rate = (target - self._last_target) / period
             start_rate = rate
         else:
             pose_rate = np.asarray(pose_rate, dtype=float)
-            if pose_rate.shape != (6,) or not np.all(np.isfinite(pose_rate)):
+            if pose_rate.shape != (6,) or not all(math.isfinite(v) for v in pose_rate.tolist()):
                 raise ValueError(f"pose rate must be a finite 6-vector, got {pose_rate!r}")
-            pose_rate = np.where(report.position_clamped, 0.0, pose_rate)
-            rate = self.kinematics.jacobian(report.applied) @ pose_rate
+            if report.clamped:
+                pose_rate = np.where(report.position_clamped, 0.0, pose_rate)
+            rate = jacobian @ pose_rate
             start_rate = self._last_rate
-        knots = np.stack([self._last_target, period * start_rate, target, period * rate])
-        np.clip(self._basis @ knots, self._ctrl_low, self._ctrl_high, out=self._targets)
+        knots = self._knots
+        knots[0], knots[1], knots[2], knots[3] = self._last_target, period * start_rate, target, period * rate
+        np.matmul(self._basis, knots, out=self._targets)
+        np.minimum(np.maximum(self._targets, self._ctrl_low, out=self._targets), self._ctrl_high, out=self._targets)
         self._last_target = target
         self._last_rate = rate
         return report
@@ -183,9 +203,14 @@ class PlatformPlant:
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""
         model, data, ctrl = self.model, self.data, self.data.ctrl
-        for target in self._targets:
-            ctrl[self._actuators] = target
-            mujoco.mj_step(model, data)
+        # sensors are read once per period: skip them in the substeps, compute them at the end
+        model.opt.disableflags |= self._sensor_flag
+        try:
+            for target in self._targets:
+                ctrl[:] = target  # actuator order = ACTUATORS (checked at construction)
+                mujoco.mj_step(model, data)
+        finally:
+            model.opt.disableflags &= ~self._sensor_flag
         self._targets[:] = self._last_target  # hold if no new command arrives
         mujoco.mj_forward(model, data)  # sensors and accelerations of the final state
         return self.state
@@ -194,17 +219,18 @@ class PlatformPlant:
     def state(self) -> PlantState:
         """Measured state now."""
         data = self.data
-        sensor = data.sensordata
+        eye = data.sensordata[self._sensor_span].copy()
+        n = len(ACTUATORS)
         return PlantState(
             time_s=float(data.time),
-            pose=data.qpos[self._qpos].copy(),
-            velocity=data.qvel[self._dof].copy(),
-            acceleration=data.qacc[self._dof].copy(),
-            actuator_position=data.actuator_length[self._actuators].copy(),
-            actuator_force=data.actuator_force[self._actuators].copy(),
-            eye_specific_force=sensor[self._sensor["specific_force"]].copy(),
-            eye_angular_velocity=sensor[self._sensor["angular_velocity"]].copy(),
-            eye_orientation=sensor[self._sensor["orientation"]].copy(),
+            pose=data.qpos[self._qpos],
+            velocity=data.qvel[self._dof],
+            acceleration=data.qacc[self._dof],
+            actuator_position=data.actuator_length[:n].copy(),
+            actuator_force=data.actuator_force[:n].copy(),
+            eye_specific_force=eye[0:3],
+            eye_angular_velocity=eye[3:6],
+            eye_orientation=eye[6:10],
         )
 
     def body_frames(self) -> tuple[np.ndarray, np.ndarray]:

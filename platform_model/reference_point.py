@@ -22,23 +22,14 @@ import numpy as np
 from platform_model.limits import CoupledLimit, ReferenceWorkspace, WorkspaceLimits
 
 
-def _rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
 def angular_velocity(angles: np.ndarray, euler_rates: np.ndarray) -> np.ndarray:
     """Ground-frame angular velocity from Z-Y'-X'' Euler angles and their rates [rad/s]."""
-    _, pitch, yaw = angles
+    return np.array(_angular_velocity(angles[1], angles[2], euler_rates[0], euler_rates[1], euler_rates[2]))
+
+
+def _angular_velocity(pitch: float, yaw: float, d_roll: float, d_pitch: float, d_yaw: float) -> tuple[float, float, float]:
     cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
-    d_roll, d_pitch, d_yaw = euler_rates
-    return np.array([d_roll * cy * cp - d_pitch * sy, d_roll * sy * cp + d_pitch * cy, d_yaw - d_roll * sp])
+    return d_roll * cy * cp - d_pitch * sy, d_roll * sy * cp + d_pitch * cy, d_yaw - d_roll * sp
 
 
 class ReferencePoint:
@@ -49,14 +40,36 @@ class ReferencePoint:
     offset : numpy.ndarray
         Position of the point relative to the pivot, cockpit frame, (3,) [m]. Zero makes
         the reference point the pivot (the transforms are then the identity).
+
+    Notes
+    -----
+    The transforms run twice per control period on 6-vectors, so they are written in
+    scalar arithmetic (several times faster here than numpy's per-call overhead).
     """
 
     def __init__(self, offset: np.ndarray) -> None:
         self.offset = np.asarray(offset, dtype=float).copy()
+        self._r = tuple(float(v) for v in self.offset)
 
-    def _swing(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        lever = _rotation(*angles) @ self.offset
-        return lever - self.offset, lever
+    def _shift(self, pose: np.ndarray, rate: np.ndarray, sign: float) -> tuple[np.ndarray, np.ndarray]:
+        """``pose[:3] + sign (R r - r)`` and ``rate[:3] + sign omega x (R r)``."""
+        roll, pitch, yaw = float(pose[3]), float(pose[4]), float(pose[5])
+        cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+        rx, ry, rz = self._r
+        # lever = R r with R = Rz(yaw) Ry(pitch) Rx(roll)
+        lx = cy * cp * rx + (cy * sp * sr - sy * cr) * ry + (cy * sp * cr + sy * sr) * rz
+        ly = sy * cp * rx + (sy * sp * sr + cy * cr) * ry + (sy * sp * cr - cy * sr) * rz
+        lz = -sp * rx + cp * sr * ry + cp * cr * rz
+        wx, wy, wz = _angular_velocity(pitch, yaw, float(rate[3]), float(rate[4]), float(rate[5]))
+        out_pose = np.array(pose, dtype=float)
+        out_rate = np.array(rate, dtype=float)
+        out_pose[0] += sign * (lx - rx)
+        out_pose[1] += sign * (ly - ry)
+        out_pose[2] += sign * (lz - rz)
+        out_rate[0] += sign * (wy * lz - wz * ly)
+        out_rate[1] += sign * (wz * lx - wx * lz)
+        out_rate[2] += sign * (wx * ly - wy * lx)
+        return out_pose, out_rate
 
     def to_dof(self, pose: np.ndarray, rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference-point pose and rate -> DOF pose and rate.
@@ -71,21 +84,11 @@ class ReferencePoint:
         tuple of numpy.ndarray
             DOF pose and rate.
         """
-        shift, lever = self._swing(pose[3:])
-        out_pose = np.array(pose, dtype=float)
-        out_rate = np.array(rate, dtype=float)
-        out_pose[:3] -= shift
-        out_rate[:3] -= np.cross(angular_velocity(pose[3:], rate[3:]), lever)
-        return out_pose, out_rate
+        return self._shift(pose, rate, -1.0)
 
     def from_dof(self, pose: np.ndarray, rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """DOF pose and rate -> reference-point pose and rate (inverse of :meth:`to_dof`)."""
-        shift, lever = self._swing(pose[3:])
-        out_pose = np.array(pose, dtype=float)
-        out_rate = np.array(rate, dtype=float)
-        out_pose[:3] += shift
-        out_rate[:3] += np.cross(angular_velocity(pose[3:], rate[3:]), lever)
-        return out_pose, out_rate
+        return self._shift(pose, rate, 1.0)
 
     def linear_map(self) -> np.ndarray:
         """(6, 6) matrix T with ``dof_pose ~= T @ reference_pose`` near neutral.

@@ -8,6 +8,7 @@ fault handling, belong to the safety envelope in front of the plant
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +16,6 @@ import numpy as np
 from platform_model.kinematics import RigKinematics
 from platform_model.limits import DOF_NAMES, WorkspaceLimits
 
-_COLUMN = slice(2, 5)  # z, roll, pitch: the DOFs the jack strokes couple
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,7 @@ class WorkspaceClamp:
 
     def __init__(self, limits: WorkspaceLimits, kinematics: RigKinematics, half_stroke_m: float) -> None:
         self._bound = limits.position
+        self._bounds = tuple(float(b) for b in limits.position)
         self._kinematics = kinematics
         self._half_stroke = half_stroke_m
 
@@ -83,9 +84,32 @@ class WorkspaceClamp:
         """Jack extension limit about neutral [m]."""
         return self._half_stroke
 
+    def contains(self, pose: list[float], jack_lengths: tuple[float, ...] | np.ndarray) -> bool:
+        """Fast test: a finite pose inside the ranges whose jack lengths are inside the strokes.
+
+        Parameters
+        ----------
+        pose : list of float
+            The pose (6 values) [m, rad].
+        jack_lengths : sequence of float
+            The three jack lengths for that pose [m] (from the kinematics the caller ran anyway).
+        """
+        if not math.isfinite(sum(pose)):
+            return False
+        for v, b in zip(pose, self._bounds):
+            if not -b <= v <= b:
+                return False
+        s, neutral = self._half_stroke, self._kinematics.neutral_lengths
+        return all(-s <= length - l0 <= s for length, l0 in zip(jack_lengths, neutral))
+
     def within_strokes(self, pose: np.ndarray) -> bool:
         """True when every jack extension for ``pose`` is inside its stroke."""
-        return bool(np.all(np.abs(self._kinematics.jack_extensions(pose)) <= self._half_stroke))
+        return self._fits(float(pose[2]), float(pose[3]), float(pose[4]))
+
+    def _fits(self, z: float, roll: float, pitch: float) -> bool:
+        s = self._half_stroke
+        a, b, c = self._kinematics.extensions(z, roll, pitch)
+        return -s <= a <= s and -s <= b <= s and -s <= c <= s
 
     def clamp(self, pose: np.ndarray) -> ClampReport:
         """Clamp one pose setpoint.
@@ -110,20 +134,18 @@ class WorkspaceClamp:
             If the pose is not a finite 6-vector (the plant never guesses a target).
         """
         requested = np.asarray(pose, dtype=float)
-        if requested.shape != (6,) or not np.all(np.isfinite(requested)):
+        values = requested.tolist() if requested.shape == (6,) else None
+        if values is None or not all(math.isfinite(v) for v in values):
             raise ValueError(f"pose setpoint must be a finite 6-vector, got {requested!r}")
-        applied = np.clip(requested, -self._bound, self._bound)
-        position_clamped = applied != requested
-        stroke_clamped = not self.within_strokes(applied)
+        # scalar arithmetic: this runs every control period on a 6-vector
+        applied = [v if -b <= v <= b else (b if v > b else -b) for v, b in zip(values, self._bounds)]
+        position_clamped = np.array([a != v for a, v in zip(applied, values)])
+        z, roll, pitch = applied[2], applied[3], applied[4]
+        stroke_clamped = not self._fits(z, roll, pitch)
         if stroke_clamped:
-            column = applied[_COLUMN].copy()
             low, high = 0.0, 1.0
             for _ in range(24):  # resolves the scale to 6e-8
                 mid = 0.5 * (low + high)
-                applied[_COLUMN] = mid * column
-                if self.within_strokes(applied):
-                    low = mid
-                else:
-                    high = mid
-            applied[_COLUMN] = low * column
-        return ClampReport(requested.copy(), applied, position_clamped, stroke_clamped)
+                low, high = (mid, high) if self._fits(mid * z, mid * roll, mid * pitch) else (low, mid)
+            applied[2], applied[3], applied[4] = low * z, low * roll, low * pitch
+        return ClampReport(requested.copy(), np.array(applied), position_clamped, stroke_clamped)

@@ -122,9 +122,11 @@ class SafetyEnvelope:
 
     def __init__(self, config: EnvelopeConfig, limits: WorkspaceLimits, clamp: WorkspaceClamp, period_s: float) -> None:
         self.config = config
-        self._position = config.position_fraction * limits.position
-        self._velocity = config.velocity_fraction * limits.velocity
-        self._acceleration = config.acceleration_fraction * limits.acceleration
+        # plain floats: the envelope runs every control period on 6-vectors, where scalar
+        # arithmetic is several times faster than numpy's per-call overhead
+        self._position = [config.position_fraction * float(v) for v in limits.position]
+        self._velocity = [config.velocity_fraction * float(v) for v in limits.velocity]
+        self._acceleration = [config.acceleration_fraction * float(v) for v in limits.acceleration]
         self._clamp = clamp
         self._period = period_s
         self._hold_steps = max(1, int(round(config.hold_fault_s / period_s)))
@@ -137,9 +139,9 @@ class SafetyEnvelope:
 
     def reset(self, pose: np.ndarray) -> None:
         """Start at rest at ``pose`` with no fault."""
-        self._pose = np.asarray(pose, dtype=float).copy()
-        self._rate = np.zeros(6)
-        self._last_request = self._pose.copy()
+        self._pose = [float(v) for v in pose]
+        self._rate = [0.0] * 6
+        self._last_request = list(self._pose)
         self._fault: str | None = None
         self._holding = 0
 
@@ -148,28 +150,39 @@ class SafetyEnvelope:
         if self._fault is None:
             self._fault = reason
 
-    def _brake_jacks(self, velocity: np.ndarray, brake: float) -> tuple[np.ndarray, bool]:
-        """Heave, roll and pitch velocities such that every jack can still stop in its stroke."""
-        kinematics, stroke, t = self._clamp.kinematics, self._clamp.half_stroke_m, self._period
-        extension = kinematics.jack_extensions(self._pose)
-        jacobian = kinematics.jacobian(self._pose)[3:, 2:5]  # jack rates per (z, roll, pitch) rates
+    def _brake_jacks(self, velocity: list[float], brake: float) -> bool:
+        """Reduce the heave, roll and pitch velocities (in place) so that every jack can still
+        stop inside its stroke; return whether any had to be reduced."""
+        stroke, t = self._clamp.half_stroke_m, self._period
         half = 0.5 * brake * t
-        up = -half + np.sqrt(half**2 + 2.0 * brake * np.maximum(stroke - extension, 0.0))
-        down = half - np.sqrt(half**2 + 2.0 * brake * np.maximum(stroke + extension, 0.0))
-        column = velocity[2:5].copy()
-        braked = False
+        jacks = self._clamp.kinematics.jack_states(self._pose[2], self._pose[3], self._pose[4])
+        vz, vr, vp = velocity[2], velocity[3], velocity[4]
+        up, down, rates, bind = [], [], [], False
+        for e, dz, dr, dp in jacks:
+            room_up, room_down = stroke - e, stroke + e
+            hi = -half + math.sqrt(half * half + 2.0 * brake * (room_up if room_up > 0.0 else 0.0))
+            lo = half - math.sqrt(half * half + 2.0 * brake * (room_down if room_down > 0.0 else 0.0))
+            rate = dz * vz + dr * vr + dp * vp
+            bind = bind or rate > hi + 1e-12 or rate < lo - 1e-12
+            up.append(hi)
+            down.append(lo)
+            rates.append(rate)
+        if not bind:
+            return False
+        # least-norm correction of (z, roll, pitch) velocity onto the binding jacks (rare path)
+        jacobian = np.array([j[1:] for j in jacks])
+        up_a, down_a = np.array(up), np.array(down)
+        column = np.array(velocity[2:5])
         for _ in range(3):  # at most three jacks can bind
-            rates = jacobian @ column
-            over = (rates > up + 1e-12) | (rates < down - 1e-12)
+            rates_now = jacobian @ column
+            over = (rates_now > up_a + 1e-12) | (rates_now < down_a - 1e-12)
             if not over.any():
                 break
-            braked = True
             rows = jacobian[over]
-            excess = rows @ column - np.where(rates > up, up, down)[over]
+            excess = rows @ column - np.where(rates_now > up_a, up_a, down_a)[over]
             column -= rows.T @ np.linalg.solve(rows @ rows.T, excess)
-        out = velocity.copy()
-        out[2:5] = column
-        return out, braked
+        velocity[2:5] = column.tolist()
+        return True
 
     def filter(self, pose: np.ndarray, rate: np.ndarray, holding: bool = False) -> EnvelopeOutput:
         """Let one request through, limited.
@@ -186,52 +199,68 @@ class SafetyEnvelope:
         EnvelopeOutput
             The setpoint for the plant and the interventions.
         """
-        pose = np.asarray(pose, dtype=float)
-        rate = np.asarray(rate, dtype=float)
+        request = np.asarray(pose, dtype=float).tolist()
+        request_rate = np.asarray(rate, dtype=float).tolist()
         self._holding = self._holding + 1 if holding else 0
         if self._holding >= self._hold_steps:
             self.trip(f"the cueing algorithm held its pose for {self.config.hold_fault_s} s (repeated solver failures)")
-        if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(rate))):
+        finite = math.isfinite(sum(request) + sum(request_rate))  # inf - inf and nan give nan
+        if not finite:
             self.trip("non-finite setpoint from the cueing algorithm")
         t = self._period
-        if self._fault is None:
-            accel, speed = self._acceleration, self._velocity
-            goal = pose
-            goal_rate = np.clip((pose - self._last_request) / t, -speed, speed)
-        else:  # toward neutral, to stop there
-            goal, goal_rate = np.zeros(6), np.zeros(6)
-            accel = self.config.return_fraction * self._acceleration
-            speed = self.config.return_fraction * self._velocity
-        if np.all(np.isfinite(pose)):
-            self._last_request = pose.copy()
-        # Close the gap to the goal no faster than what still stops on it, relative to the
-        # goal's own motion (its step since the last request, if that is a feasible speed):
-        # a smooth request passes as is, a jump is approached without overshoot.
-        gap = goal - self._pose
-        closing = gap / t - goal_rate
-        brake = _BRAKING_SHARE * accel  # the sampled stop needs up to 10 % more in its last steps
-        half = 0.5 * brake * t
-        stop = -half + np.sqrt(half**2 + 2.0 * brake * np.abs(gap))
-        v_req = goal_rate + np.sign(closing) * np.minimum(np.abs(closing), stop)
-        v_new = np.clip(v_req, self._rate - accel * t, self._rate + accel * t)
-        v_new = np.clip(v_new, -speed, speed)
-        room_up = np.maximum(self._position - self._pose, 0.0)
-        room_down = np.maximum(self._position + self._pose, 0.0)
-        v_new = np.minimum(v_new, -half + np.sqrt(half**2 + 2.0 * brake * room_up))
-        v_new = np.maximum(v_new, half - np.sqrt(half**2 + 2.0 * brake * room_down))
-        v_new, jacks_braked = self._brake_jacks(v_new, brake[2])
-        v_new = np.clip(v_new, self._rate - accel * t, self._rate + accel * t)  # best effort on strokes
-        target = np.clip(self._pose + v_new * t, -self._position, self._position)
-        report = self._clamp.clamp(target)
-        stroke_limited = report.stroke_clamped or jacks_braked
-        target = report.applied
-        v_new = (target - self._pose) / t
-        if self._fault is None:
-            intervened = np.abs(target - pose) > 1e-9 * np.maximum(1.0, np.abs(pose))
-            target = np.where(intervened, target, pose)  # untouched requests pass bit for bit
-            out_rate = np.where(intervened, v_new, rate)
-        else:
-            intervened = np.ones(6, dtype=bool)
-            out_rate = v_new
+        fault = self._fault is not None
+        share = self.config.return_fraction if fault else 1.0
+        p, v = self._pose, self._rate
+        v_new = [0.0] * 6
+        for i in range(6):
+            accel = share * self._acceleration[i]
+            speed = share * self._velocity[i]
+            brake = _BRAKING_SHARE * accel  # the sampled stop needs up to 10 % more in its last steps
+            half = 0.5 * brake * t
+            # (conditional expressions, not min/max: the builtins cost ten times more here)
+            if fault:  # toward neutral, to stop there
+                goal, goal_rate = 0.0, 0.0
+            else:  # the request, moving at its own feasible speed
+                goal = request[i]
+                goal_rate = (goal - self._last_request[i]) / t
+                goal_rate = speed if goal_rate > speed else -speed if goal_rate < -speed else goal_rate
+            # close the gap no faster than what still stops on the goal (relative to its motion)
+            gap = goal - p[i]
+            closing = gap / t - goal_rate
+            stop = -half + math.sqrt(half * half + 2.0 * brake * (gap if gap > 0.0 else -gap))
+            want = goal_rate + (closing if -stop <= closing <= stop else stop if closing > 0.0 else -stop)
+            # acceleration and velocity limits
+            hi, lo = v[i] + accel * t, v[i] - accel * t
+            want = hi if want > hi else lo if want < lo else want
+            want = speed if want > speed else -speed if want < -speed else want
+            # braking distance to each end of the range
+            room_up, room_down = self._position[i] - p[i], self._position[i] + p[i]
+            up = -half + math.sqrt(half * half + 2.0 * brake * (room_up if room_up > 0.0 else 0.0))
+            down = half - math.sqrt(half * half + 2.0 * brake * (room_down if room_down > 0.0 else 0.0))
+            v_new[i] = up if want > up else down if want < down else want
+        if finite and not fault:
+            self._last_request = request
+        jacks_braked = self._brake_jacks(v_new, _BRAKING_SHARE * share * self._acceleration[2])
+        target = [0.0] * 6
+        for i in range(6):  # the acceleration limit again (best effort on strokes), then the range
+            step = share * self._acceleration[i] * t
+            hi, lo, w = v[i] + step, v[i] - step, v_new[i]
+            v_new[i] = hi if w > hi else lo if w < lo else w
+            bound, x = self._position[i], p[i] + v_new[i] * t
+            target[i] = bound if x > bound else -bound if x < -bound else x
+        stroke_clamped = not self._clamp.within_strokes(target)
+        if stroke_clamped:  # the last resort
+            target = self._clamp.clamp(np.array(target)).applied.tolist()
+        intervened = [True] * 6
+        out_rate = [0.0] * 6
+        for i in range(6):
+            v_new[i] = (target[i] - p[i]) / t
+            r = request[i]
+            if not fault and abs(target[i] - r) <= 1e-9 * (1.0 if -1.0 < r < 1.0 else abs(r)):
+                intervened[i] = False
+                target[i] = request[i]  # untouched requests pass bit for bit
+                out_rate[i] = request_rate[i]
+            else:
+                out_rate[i] = v_new[i]
         self._pose, self._rate = target, v_new
-        return EnvelopeOutput(target.copy(), out_rate, intervened, stroke_limited, self._fault)
+        return EnvelopeOutput(np.array(target), np.array(out_rate), np.array(intervened), stroke_clamped or jacks_braked, self._fault)

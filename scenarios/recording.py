@@ -9,7 +9,8 @@ Entities (timeline ``time``, a duration in seconds):
 - ``/actuators/<name>/position`` with ``/stroke_low``, ``/stroke_high`` [m, yaw deg];
 - ``/solver/time_ms`` and ``/solver/status`` (0 ok, 1 fallback, 2 hold);
 - ``/rig/<body>``: the moving bodies of the MuJoCo model (their geoms logged once, their
-  poses every step) and ``/rig/legs/<jack>``, the jack legs as lines.
+  poses every step) and ``/rig/legs/<jack>``, the jack legs (a unit cylinder placed,
+  turned and stretched every step: the columnar transform path is cheap, line strips are not).
 
 The default blueprint puts the rig in 3D beside a "Fig. 5" view (perceived longitudinal
 specific force, surge displacement, pitch angle, as in the paper) and tabs for all cues,
@@ -35,6 +36,14 @@ _ANGULAR = {"roll", "pitch", "yaw"}
 
 def _display(dof: str, values: np.ndarray) -> np.ndarray:
     return np.degrees(values) if dof in _ANGULAR else values
+
+
+def _z_to(direction: np.ndarray) -> np.ndarray:
+    """Quaternions (x, y, z, w) turning +z onto each unit direction, (n, 4)."""
+    x, y, z = direction.T
+    # half-way vector between +z and the direction; legs never point straight down
+    q = np.column_stack([-y, x, np.zeros_like(x), 1.0 + z])
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
 def blueprint() -> rrb.Blueprint:
@@ -112,6 +121,8 @@ class RunRecording:
         rec.log("/solver/time_ms", rr.SeriesLines(names="solve time [ms]"), static=True)
         rec.log("/solver/status", rr.SeriesPoints(names="status (0 ok, 1 fallback, 2 hold)"), static=True)
         rec.log("/rig", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for jack in JACKS:
+            rec.log(f"/rig/legs/{jack}", rr.Cylinders3D(lengths=[1.0], radii=[0.025], colors=[[200, 200, 210]], fill_mode="solid"), static=True)
         for body in ("base", *MOVING_BODIES):
             body_id = model.body(body).id
             for geom in range(model.ngeom):
@@ -167,7 +178,18 @@ class RunRecording:
                 columns=rr.Transform3D.columns(translation=body_frames[:, b, :3], quaternion=quat[:, [1, 2, 3, 0]]),
             )
         for j, jack in enumerate(JACKS):
-            rec.send_columns(f"/rig/legs/{jack}", indexes=index, columns=rr.LineStrips3D.columns(strips=list(leg_ends[:, j])))
+            base, top = leg_ends[:, j, 0], leg_ends[:, j, 1]
+            axis = top - base
+            length = np.linalg.norm(axis, axis=1)
+            rec.send_columns(
+                f"/rig/legs/{jack}",
+                indexes=index,
+                columns=rr.Transform3D.columns(
+                    translation=0.5 * (base + top),
+                    quaternion=_z_to(axis / length[:, None]),
+                    scale=np.column_stack([np.ones_like(length), np.ones_like(length), length]),
+                ),
+            )
 
     def close(self) -> None:
         """Draw the limit lines over the whole run, flush and close the file."""

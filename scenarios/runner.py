@@ -73,6 +73,10 @@ class RunResult:
         Simulated time covered [s].
     notes : tuple of str
         Importer repairs, warnings and faults.
+    phase_time_s : dict of str to float
+        Wall time spent in each phase of the loop over the whole run [s] (where the time
+        goes): reference, algorithm, envelope (with the reference-point transforms), plant
+        command, physics (10 x 1 ms and the state read), trace and recording.
     """
 
     out_dir: Path
@@ -80,6 +84,7 @@ class RunResult:
     wall_time_s: float
     simulated_s: float
     notes: tuple[str, ...]
+    phase_time_s: dict[str, float]
 
     @property
     def trace_path(self) -> Path:
@@ -189,17 +194,24 @@ def run_scenario(
     algorithm.reset(_feedback(reference_point, state))
     envelope.reset(state.pose)
     finished, reason, error = False, None, None
-    start = time.perf_counter()
+    phases = dict.fromkeys(("reference", "algorithm", "envelope", "plant command", "physics", "trace and recording"), 0.0)
+    clock = time.perf_counter
+    start = clock()
     k = 0
     try:
         for k in range(steps):
+            t0 = clock()
             if source_end_s is not None and k * period >= source_end_s:
                 envelope.trip(f"the vehicle source stopped at {source_end_s:.2f} s")
             reference = targets.reference(k, algorithm.preview_steps)
+            t1 = clock()
             command = algorithm.make_step(reference, _feedback(reference_point, state))
+            t2 = clock()
             pose, rate = reference_point.to_dof(command.pose, command.pose_rate)
             safe = envelope.filter(pose, rate, holding=command.status == holding)
+            t3 = clock()
             plant.command(safe.pose, safe.rate)
+            t4 = clock()
 
             row = trace.row()
             i = k % chunk_rows
@@ -222,9 +234,18 @@ def run_scenario(
                 position, quaternion = plant.body_frames()
                 bodies[i, :, :3], bodies[i, :, 3:] = position, quaternion
                 legs[i] = plant.jack_legs()
+            t5 = clock()
             state = plant.step()
+            t6 = clock()
             if trace.commit() is not None and progress is not None:
                 progress(k + 1, steps)
+            t7 = clock()
+            phases["reference"] += t1 - t0
+            phases["algorithm"] += t2 - t1
+            phases["envelope"] += t3 - t2
+            phases["plant command"] += t4 - t3
+            phases["physics"] += t6 - t5
+            phases["trace and recording"] += (t5 - t4) + (t7 - t6)
         finished = True
     except BaseException as exc:  # noqa: BLE001 - outputs must survive Ctrl-C or any error; re-raised below
         error = exc
@@ -250,4 +271,4 @@ def run_scenario(
     (out / "metrics.json").write_text(json.dumps(asdict(metrics), indent=2), encoding="utf-8")
     if error is not None:
         raise error
-    return RunResult(out, metrics, wall, trace.rows_written * period, run_notes)
+    return RunResult(out, metrics, wall, trace.rows_written * period, run_notes, phases)

@@ -97,8 +97,8 @@ class MpcConfig:
         angles) corrects the controller's model state [s]; 0 moves the model onto the
         measurement at every step.
     slack_weight : float
-        Penalty on the (single, per constrained quantity) slack that keeps the QP feasible
-        when the measured state is already beyond a predicted constraint [-].
+        Penalty on the one slack (a fraction of the limits, shared by all state rows) that
+        keeps the QP feasible when the state is already beyond a predicted constraint [-].
     time_budget_s : float or None
         If set, a solve slower than this counts as failed (real-time studies). Off by
         default because it makes results depend on the machine.
@@ -106,9 +106,9 @@ class MpcConfig:
 
     control_period_s: float = 0.01
     prediction_horizon: int = 100
-    control_moves: int = 12
+    control_moves: int = 10
     move_spacing: Literal["consecutive", "geometric"] = "geometric"
-    constrained_steps: int = 25
+    constrained_steps: int = 12
     weights: MpcWeights = field(default_factory=MpcWeights)
     vestibular: VestibularParameters = field(default_factory=VestibularParameters)
     limit_margin: float = 0.95

@@ -47,6 +47,10 @@ from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES, build_percept
 from platform_model.limits import ReferenceWorkspace
 
 
+_KINEMATIC_FROM_FEEDBACK = np.array([0, 1, 2, 6, 7, 8, 3, 4, 5])
+"""(p, v, angles) picked from the concatenated (pose, velocity) of the feedback."""
+
+
 def qp_bounds(config: MpcConfig, workspace: ReferenceWorkspace) -> QPBounds:
     """The limits the MPC enforces: the workspace times the margin, and the tilt-rate limit.
 
@@ -90,9 +94,17 @@ class MpcCueing:
         controller plans for (its poses in and out are that point's).
     solver : QPSolver, optional
         QP backend; PIQP dense by default.
+    composed : bool
+        Build the QP vectors with one matrix product from the model state: the state
+        augmentation, the linear term, the row bounds and the command are composed into
+        constant matrices at construction (default). False runs the plain, step-by-step
+        formulation of :mod:`cueing.mpc.prediction` and :mod:`cueing.mpc.qp`, which is
+        kept to verify the composed one (same trace within solver tolerance).
     """
 
-    def __init__(self, config: MpcConfig, workspace: ReferenceWorkspace, solver: QPSolver | None = None) -> None:
+    def __init__(
+        self, config: MpcConfig, workspace: ReferenceWorkspace, solver: QPSolver | None = None, *, composed: bool = True
+    ) -> None:
         self.config = config
         self.model = build_perception_model(config.vestibular, config.control_period_s)
         moves = move_steps(config.prediction_horizon, config.control_moves, config.move_spacing)
@@ -107,16 +119,50 @@ class MpcCueing:
             config.control_period_s,
         )
         self.solver = solver if solver is not None else PiqpDense()
-        self.solver.setup(self.qp.hessian, self.qp.rows)
-        self._kin = self.model.kinematic_index
+        self.solver.setup(self.qp.hessian, self.qp.rows, self.qp.x_lower, self.qp.x_upper)
+        kin = self.model.kinematic_index
+        # a slice when the kinematic states are contiguous (they are: python-control puts the
+        # kinematics block first), which is cheaper than fancy indexing every step
+        self._kin = slice(int(kin[0]), int(kin[-1]) + 1) if np.array_equal(kin, np.arange(kin[0], kin[-1] + 1)) else kin
         a_inv = np.linalg.inv(self.model.a)
         self._back_state = np.eye(self.model.n_states) - a_inv  # dx = (I - A^-1) x + A^-1 B u_prev
         self._back_input = a_inv @ self.model.b
+        self._composed = composed
+        self._compose()
         tau = config.feedback_time_constant_s
         self._feedback_gain = 1.0 if tau == 0 else 1.0 - math.exp(-config.control_period_s / tau)
         self._delay = config.delay_steps
         self.last_solution: QPSolution | None = None
         self.reset(PlatformFeedback(np.zeros(6), np.zeros(6)))
+
+    def _compose(self) -> None:
+        """Constant matrices of the composed step, on z = [x (model state); u(k-1)]."""
+        model, qp, pred = self.model, self.qp, self.prediction
+        nx, nd = model.n_states, qp.n_moves
+        augment = np.block([[self._back_state, self._back_input], [model.c, model.d]])  # x_aug = M z
+        to_f = qp.gain_state @ augment
+        to_f[:, nx:] += qp.gain_input
+        to_offset = qp.state_free @ augment
+        move_offset = np.hstack([np.zeros((qp.move_offset.shape[0], nx)), qp.move_offset])
+        self._augment = augment
+        self._vectors = np.vstack([to_f, to_offset, move_offset])  # -> [f; row offsets]
+        self._row_limit = qp.row_limit
+        pose_rows = np.r_[np.arange(POSITIONS.start, POSITIONS.stop), np.arange(ANGLES.start, ANGLES.stop)]
+        first = np.vstack([pred.free[0][pose_rows], pred.free[0][VELOCITIES]]) @ augment  # y(k+1) rows
+        command_z = np.zeros((18, nx + 6))  # pose (6), pose rate (6), u(k) (6)
+        command_z[:9] = first
+        command_z[9:12, nx + 3 :] = np.eye(3)  # angular rates: u(k-1) + moves
+        command_z[12:, nx:] = np.eye(6)  # u(k) = u(k-1) + moves
+        command_m = np.zeros((18, nd))
+        command_m[:6] = pred.forced[0][pose_rows]
+        command_m[6:9] = pred.forced[0][VELOCITIES]
+        command_m[9:12] = pred.inputs[0][3:]
+        command_m[12:] = pred.inputs[0]
+        self._command_z, self._command_m = command_z, command_m
+        self._propagate = np.hstack([model.a, model.b])  # x(k+1) = [A B] [x; u(k)]
+        self._f = np.zeros(qp.n)
+        self._lower = np.zeros(qp.rows.shape[0])
+        self._upper = np.zeros(qp.rows.shape[0])
 
     @property
     def control_period_s(self) -> float:
@@ -133,13 +179,28 @@ class MpcCueing:
         """Model input applied in the last step: accelerations [m/s^2], Euler rates [rad/s], (6,)."""
         return self._u_prev.copy()
 
+    def last_plan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The state the last successful QP was built from, and its moves.
+
+        Returns
+        -------
+        tuple or None
+            ``(x_aug, u_prev, moves)``: Wang's augmented state (36,), the previous input (6,)
+            and the optimal moves (Nc * 6,); None before the first successful solve.
+        """
+        if self._plan is None:
+            return None
+        z, moves = self._plan
+        return self._augment @ z, z[self.model.n_states :].copy(), moves.copy()
+
     def reset(self, feedback: PlatformFeedback) -> None:
         """Start from the measured state with the perception at rest."""
-        self._x = np.zeros(self.model.n_states)
+        nx = self.model.n_states
+        self._state = np.zeros(nx + 6)  # z = [x (model state); u(k-1)]
+        self._x, self._u_prev = self._state[:nx], self._state[nx:]  # views
         self._x[self._kin] = self._kinematic_state(feedback)
         self._commanded = np.tile(self._x[self._kin], (self._delay + 1, 1))  # ring: k-L .. k
         self._oldest = 0
-        self._u_prev = np.zeros(6)
         self._plan: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # x_aug, u_prev, z
         self._plan_age = 0
         self._last_pose = feedback.pose.copy()
@@ -148,7 +209,7 @@ class MpcCueing:
     @staticmethod
     def _kinematic_state(feedback: PlatformFeedback) -> np.ndarray:
         """Measured (p, v, angles) in the model's kinematic state order."""
-        return np.concatenate([feedback.pose[:3], feedback.velocity[:3], feedback.pose[3:]])
+        return np.concatenate((feedback.pose, feedback.velocity))[_KINEMATIC_FROM_FEEDBACK]
 
     def _reference(self, reference: CueReference) -> np.ndarray:
         if not self.config.preview or reference.preview_perceived is None:
@@ -162,14 +223,13 @@ class MpcCueing:
         pad = np.repeat(preview[-1:], horizon - preview.shape[0], axis=0)  # hold the last known value
         return np.vstack([preview, pad])
 
-    def observe(self, feedback: PlatformFeedback) -> np.ndarray:
-        """The model state corrected by this measurement (see the module docstring)."""
-        x = self._x.copy()
-        error = self._kinematic_state(feedback) - self._commanded[self._oldest]
-        correction = self._feedback_gain * error
-        x[self._kin] += correction
+    def observe(self, feedback: PlatformFeedback) -> None:
+        """Correct the model state by this measurement, in place (see the module docstring)."""
+        correction = self._kinematic_state(feedback)
+        correction -= self._commanded[self._oldest]
+        correction *= self._feedback_gain
+        self._x[self._kin] += correction
         self._commanded += correction  # the history moves with the model
-        return x
 
     def augmented_state(self, x: np.ndarray) -> np.ndarray:
         """Wang's augmented state ``[dx(k); y(k)]`` for the model state ``x``."""
@@ -192,21 +252,25 @@ class MpcCueing:
             Pose and pose rate for the end of the period, the status, solver time and
             iterations.
         """
-        x = self.observe(feedback)
-        x_aug = self.augmented_state(x)
+        self.observe(feedback)
         ref = self._reference(reference)
-        f = self.qp.linear_term(x_aug, self._u_prev, ref)
-        lower, upper = self.qp.row_bounds(x_aug, self._u_prev)
-        solution = self.solver.solve(f, lower, upper, self.qp.x_lower, self.qp.x_upper)
+        z, x = self._state, self._x
+        if self._composed:
+            f, lower, upper = self._composed_vectors(z, ref)
+        else:
+            x_aug = self.augmented_state(x)
+            f = self.qp.linear_term(x_aug, self._u_prev, ref)
+            lower, upper = self.qp.row_bounds(x_aug, self._u_prev)
+        solution = self.solver.solve(f, lower, upper)
         self.last_solution = solution
         budget = self.config.time_budget_s
         ok = (
             solution.status == QPStatus.SOLVED
-            and bool(np.all(np.isfinite(solution.x)))
+            and math.isfinite(float(solution.x.sum()))  # a nan or inf anywhere makes the sum one
             and (budget is None or solution.solve_time_s <= budget)
         )
         if ok:
-            self._plan = (x_aug, self._u_prev.copy(), solution.x.copy())
+            self._plan = (z.copy(), solution.x[: self.qp.n_moves])  # the solver returns a fresh x
             self._plan_age = 0
             status = StepStatus.OK
         else:
@@ -217,13 +281,26 @@ class MpcCueing:
             status = StepStatus.HOLD
             pose, rate, u_now = self._last_pose.copy(), np.zeros(6), np.zeros(6)
         self._last_pose = pose
-        self._x = self.model.a @ x + self.model.b @ u_now  # the model, driven by what was applied
+        x[:] = self._propagate @ np.concatenate((x, u_now))  # the model, driven by what was applied
+        self._u_prev[:] = u_now
         if status == StepStatus.HOLD:  # the command stands still: so does the model
-            self._x[self._kin] = self._kinematic_state(PlatformFeedback(pose, rate))
-        self._commanded[self._oldest] = self._x[self._kin]
+            x[self._kin] = self._kinematic_state(PlatformFeedback(pose, rate))
+        self._commanded[self._oldest] = x[self._kin]
         self._oldest = (self._oldest + 1) % len(self._commanded)
-        self._u_prev = u_now
         return CueCommand(pose, rate, status, solution.solve_time_s, solution.iterations)
+
+    def _composed_vectors(self, z: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """f and the row bounds with one matrix product (see :meth:`_compose`)."""
+        nd = self.qp.n_moves
+        w = self._vectors @ z
+        if reference.ndim == 1:
+            np.subtract(w[:nd], self.qp.gain_reference @ reference, out=self._f[:nd])
+        else:
+            np.subtract(w[:nd], self.qp.gain_preview @ reference.ravel(), out=self._f[:nd])
+        offset = w[nd:]
+        np.subtract(-self._row_limit, offset, out=self._lower)
+        np.subtract(self._row_limit, offset, out=self._upper)
+        return self._f, self._lower, self._upper
 
     def _from_plan(self, age: int) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:
         """Pose, pose rate and current input from the last good plan, ``age`` steps later."""
@@ -232,8 +309,13 @@ class MpcCueing:
         j = 1 + age
         if j > self.prediction.horizon:
             return None, np.zeros(6), np.zeros(6)
-        x_aug, u_prev, z = self._plan
-        moves = z[: self.qp.n_moves]
+        z, moves = self._plan
+        if self._composed and age == 0:
+            out = self._command_z @ z
+            out += self._command_m @ moves
+            return out[:6], out[6:12], out[12:]
+        u_prev = z[self.model.n_states :]
+        x_aug = self._augment @ z
         y = self.prediction.free[j - 1] @ x_aug + self.prediction.forced[j - 1] @ moves
         u_cmd = u_prev + self.prediction.inputs[j - 1] @ moves  # input during the period ending at j
         u_now = u_prev + self.prediction.inputs[age] @ moves

@@ -1,8 +1,8 @@
 """The condensed QP of the MPC: constant matrices built once, vectors updated per step.
 
-Decision vector ``z = [dU; s]``: the ``Nc * nu`` input moves, then one slack per
-constrained quantity (the pose rows of the workspace and the three velocities). Cost (1)
-of the paper, with the tracking and input terms averaged over the horizon::
+Decision vector ``z = [dU; s]``: the ``Nc * nu`` input moves, then one slack ``s`` shared
+by all state rows. Cost (1) of the paper, with the tracking and input terms averaged over
+the horizon::
 
     J = 1/Np sum_j |y(k+j) - r(k+j)|^2_Q + 1/Np sum_j |u(k+j)|^2_Lambda
         + sum_i |du_i|^2_Gamma + rho |s|^2
@@ -12,9 +12,12 @@ Constraints (``lower <= A z <= upper`` and simple bounds on ``z``), all in the
 coordinates of the motion reference point (see :class:`platform_model.limits.ReferenceWorkspace`):
 
 - quantities ``q`` at the constrained steps ``j``: the pose rows (DOF positions, jack
-  strokes) and the translational velocities, ``q_min <= T y(k+j) - s_q <= q_max``. The slack
-  shifts the window of one quantity over the whole horizon; its penalty is large, so it is
-  zero whenever the constraints can be met, and the QP is always feasible;
+  strokes) and the translational velocities, each divided by its limit so that all read
+  as fractions of their limit: ``-1 <= T y(k+j) / q_max - s <= 1``. The slack shifts the
+  window of every row by the same fraction; its penalty is large, so it is (close to) zero
+  whenever the constraints can be met, and the QP is always feasible. One shared slack
+  rather than one per quantity keeps the QP small (the dense interior-point backend's cost
+  grows with the square of the variables), and the scaling helps its conditioning;
 - at every move (exact: inputs are held between moves) the acceleration rows (the DOF
   accelerations, from the translational inputs and the angular acceleration ``du/Ts``) and
   the roll, pitch, yaw rates;
@@ -87,7 +90,7 @@ class CondensedQP:
     steps : numpy.ndarray
         Constrained prediction steps (1-based).
     slack_weight : float
-        rho, penalty on the slacks.
+        rho, penalty on the slack (a fraction of the limits).
     period_s : float
         Control period (turns moves into angular accelerations) [s].
     """
@@ -120,12 +123,14 @@ class CondensedQP:
         hessian_moves = 2.0 * (phi.T @ weighted_phi + inputs.T @ (lam_bar[:, None] * inputs) + np.diag(gam))
 
         selector = _quantity_selector(ny, bounds.pose_rows)
+        quantity_limit = np.concatenate([bounds.pose_limit, bounds.velocity_limit])
+        selector = selector / quantity_limit[:, None]  # rows in fractions of their limit
         self.n_quantities = selector.shape[0]
         self.n_moves = nd
-        self.n = nd + self.n_quantities
+        self.n = nd + 1
         self.hessian = np.zeros((self.n, self.n))
         self.hessian[:nd, :nd] = 0.5 * (hessian_moves + hessian_moves.T)
-        self.hessian[nd:, nd:] = 2.0 * slack_weight * np.eye(self.n_quantities)
+        self.hessian[nd, nd] = 2.0 * slack_weight
 
         # linear term f = G_x x_a + G_u u_prev - G_r r
         self.gain_state = 2.0 * weighted_phi.T @ free
@@ -135,15 +140,15 @@ class CondensedQP:
         self.gain_preview = 2.0 * weighted_phi[perceived_rows.ravel()].T  # (nd, Np*6)
         self.gain_reference = self.gain_preview @ np.tile(np.eye(PERCEIVED.stop), (np_, 1))  # held reference
 
-        # quantity rows at the constrained steps, each with its slack
+        # quantity rows at the constrained steps, with the shared slack
         sel_forced = np.einsum("qy,jyd->jqd", selector, prediction.forced[self.steps - 1])
         sel_free = np.einsum("qy,jya->jqa", selector, prediction.free[self.steps - 1])
         n_steps = len(self.steps)
         state_rows = np.zeros((n_steps * self.n_quantities, self.n))
         state_rows[:, :nd] = sel_forced.reshape(-1, nd)
-        state_rows[:, nd:] = -np.tile(np.eye(self.n_quantities), (n_steps, 1))
+        state_rows[:, nd] = -1.0
         self.state_free = sel_free.reshape(-1, n_aug)
-        self.state_limit = np.tile(np.concatenate([bounds.pose_limit, bounds.velocity_limit]), n_steps)
+        self.state_limit = np.ones(n_steps * self.n_quantities)
 
         # input rows at the moves: acceleration rows over (a, du_rot / Ts), then the rates
         acc_a, acc_alpha = bounds.acceleration_rows[:, :3], bounds.acceleration_rows[:, 3:]
@@ -160,12 +165,13 @@ class CondensedQP:
         per_move = np.zeros((acc_a.shape[0] + 3, nu))  # how u_prev enters each move's rows
         per_move[: acc_a.shape[0], :3] = acc_a
         per_move[acc_a.shape[0] :, 3:] = np.eye(3)
-        self._move_offset = np.tile(per_move, (len(moves), 1))
+        self.move_offset = np.tile(per_move, (len(moves), 1))  # move-row bounds shift by this @ u_prev
         self._move_limit = np.concatenate(limits)
+        self.row_limit = np.concatenate([self.state_limit, self._move_limit])  # symmetric row bounds
 
         self.n_state_rows = state_rows.shape[0]
         self.rows = np.vstack([state_rows, move_rows])
-        self.x_upper = np.concatenate([np.tile(bounds.move_limit, len(moves)), np.full(self.n_quantities, np.inf)])
+        self.x_upper = np.concatenate([np.tile(bounds.move_limit, len(moves)), [np.inf]])
         self.x_lower = -self.x_upper
 
     def linear_term(self, x_aug: np.ndarray, u_prev: np.ndarray, reference: np.ndarray) -> np.ndarray:
@@ -196,7 +202,7 @@ class CondensedQP:
     def row_bounds(self, x_aug: np.ndarray, u_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of the general rows for this step."""
         free = self.state_free @ x_aug
-        offset = self._move_offset @ u_prev
+        offset = self.move_offset @ u_prev
         lower = np.concatenate([-self.state_limit - free, -self._move_limit - offset])
         upper = np.concatenate([self.state_limit - free, self._move_limit - offset])
         return lower, upper

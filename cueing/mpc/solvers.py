@@ -1,11 +1,11 @@
 """QP backends behind one small interface.
 
-Every backend solves the same problem, whose matrices are fixed at ``setup`` and whose
-vectors change every control period::
+Every backend solves the same problem, whose matrices and simple bounds are fixed at
+``setup`` and whose other vectors change every control period::
 
     minimise    1/2 x' H x + f' x
-    subject to  x_lower <= x <= x_upper          (simple bounds)
-                lower   <= A x <= upper          (general rows; +-inf allowed)
+    subject to  x_lower <= x <= x_upper          (simple bounds; +-inf allowed)
+                lower   <= A x <= upper          (general rows, finite)
 
 - :class:`PiqpDense`: PIQP's dense interior-point solver (the paper-faithful default:
   a general QP solver, no warm start).
@@ -68,14 +68,12 @@ class QPSolver(Protocol):
 
     name: str
 
-    def setup(self, hessian: np.ndarray, rows: np.ndarray) -> None:
-        """Fix ``H`` (n, n) and ``A`` (m, n) for the following solves."""
+    def setup(self, hessian: np.ndarray, rows: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray) -> None:
+        """Fix ``H`` (n, n), ``A`` (m, n) and the simple bounds (n,) for the following solves."""
         ...
 
-    def solve(
-        self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray
-    ) -> QPSolution:
-        """Solve with this step's vectors."""
+    def solve(self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> QPSolution:
+        """Solve with this step's vectors ``f`` (n,) and row bounds (m,)."""
         ...
 
 
@@ -100,25 +98,27 @@ class PiqpDense:
         self._solver.settings.eps_abs = eps_abs
         self._solver.settings.eps_rel = eps_rel
         self._solver.settings.max_iter = max_iter
+        # No Ruiz equilibration: the MPC's rows are already in fractions of their limits, and
+        # on the default lap the scaling took PIQP from 9 to 14 iterations (1.16 -> 1.76 ms).
+        self._solver.settings.preconditioner_iter = 0
         self._ready = False
         self._n = 0
 
-    def setup(self, hessian: np.ndarray, rows: np.ndarray) -> None:
+    def setup(self, hessian: np.ndarray, rows: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray) -> None:
         self._hessian = np.asfortranarray(hessian)
         self._rows = np.asfortranarray(rows)
+        self._x_lower, self._x_upper = np.array(x_lower, dtype=float), np.array(x_upper, dtype=float)
         self._n = hessian.shape[0]
         self._ready = False
 
-    def solve(
-        self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray
-    ) -> QPSolution:
+    def solve(self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> QPSolution:
         start = time.perf_counter()
         solver = self._solver
         if not self._ready:
-            solver.setup(self._hessian, f, None, None, self._rows, lower, upper, x_lower, x_upper)
+            solver.setup(self._hessian, f, None, None, self._rows, lower, upper, self._x_lower, self._x_upper)
             self._ready = True
         else:
-            solver.update(c=f, h_l=lower, h_u=upper, x_l=x_lower, x_u=x_upper)
+            solver.update(c=f, h_l=lower, h_u=upper)
         status = solver.solve()
         elapsed = time.perf_counter() - start
         result = solver.result
@@ -164,22 +164,21 @@ class DaqpActiveSet:
         self._model = None
         self._n = 0
 
-    def setup(self, hessian: np.ndarray, rows: np.ndarray) -> None:
+    def setup(self, hessian: np.ndarray, rows: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray) -> None:
         self._hessian = np.ascontiguousarray(hessian, dtype=float)
         self._rows = np.ascontiguousarray(rows, dtype=float)
-        self._n = hessian.shape[0]
+        self._n = n = hessian.shape[0]
         self._model = None
-        self._upper = np.empty(self._n + rows.shape[0])
+        # DAQP takes one bound vector: the simple bounds first, then the rows
+        self._upper = np.empty(n + rows.shape[0])
         self._lower = np.empty_like(self._upper)
+        self._upper[:n] = np.minimum(x_upper, _DAQP_INF)
+        self._lower[:n] = np.maximum(x_lower, -_DAQP_INF)
 
-    def solve(
-        self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray
-    ) -> QPSolution:
+    def solve(self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> QPSolution:
         n = self._n
-        np.clip(x_upper, -_DAQP_INF, _DAQP_INF, out=self._upper[:n])
-        np.clip(upper, -_DAQP_INF, _DAQP_INF, out=self._upper[n:])
-        np.clip(x_lower, -_DAQP_INF, _DAQP_INF, out=self._lower[:n])
-        np.clip(lower, -_DAQP_INF, _DAQP_INF, out=self._lower[n:])
+        self._upper[n:] = upper
+        self._lower[n:] = lower
         start = time.perf_counter()
         if self._model is None:
             self._model = self._daqp.Model()
@@ -199,15 +198,8 @@ class DaqpActiveSet:
             status = QPStatus.INFEASIBLE
         else:
             status = QPStatus.NUMERICAL
-        lam = np.asarray(info["lam"])
-        return QPSolution(
-            x=np.array(x),
-            status=status,
-            iterations=int(info["iterations"]),
-            solve_time_s=elapsed,
-            row_multipliers=lam[n:].copy(),
-            bound_multipliers=lam[:n].copy(),
-        )
+        lam = info["lam"]  # fresh arrays from DAQP on every solve: views are safe
+        return QPSolution(x, status, int(info["iterations"]), elapsed, lam[n:], lam[:n])
 
 
 BACKENDS: dict[str, type] = {"piqp": PiqpDense, "daqp": DaqpActiveSet}

@@ -1,0 +1,271 @@
+"""``cuebench bench``: how fast the cueing loop runs, and how the QP backends compare.
+
+Sections (all on the embedded default lap with the default tuning unless said):
+
+1. **MPC per step** in the closed loop with the MuJoCo plant: the wall time of
+   ``make_step`` (reference update + QP data update + solve + command), median, p99, max,
+   per backend; the QP size and the iterations per solve;
+2. **closed loop**: real-time factor (simulated time / wall time) of the full default-lap
+   run, without and with the rerun recording;
+3. **backends on identical QPs**: the QPs of one default-lap run, recorded, then solved
+   by every available backend in the same order (each warm-starting as it likes); the
+   largest difference between their solutions, and their solve times;
+4. **horizon sweep**: Np in 25, 50, 100, 200, 400 with Nc fixed (the default 10 moves,
+   spread over the horizon) and the state constraints at a fixed 12 steps spread over the
+   horizon, per backend, on the first 30 s of the lap with the plant replaced by the model
+   (so only the MPC is timed). The QP's size then does not depend on Np at all: only the
+   constant matrices, built once, grow with it.
+
+``--dump-qp FILE.npz`` writes the recorded QPs (section 3) for other solvers:
+``minimise 1/2 x'Hx + f'x subject to lower <= A x <= upper``, with the simple bounds as
+the first rows of ``A``; arrays ``H`` (n, n), ``A`` (m, n), ``f`` (K, n), ``lower`` and
+``upper`` (K, m), ``x`` (K, n) the project's solutions, ``solve_time_s`` (K).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from dataclasses import replace
+from pathlib import Path
+from tempfile import TemporaryDirectory
+
+import numpy as np
+
+from cueing.interface import CueReference, PlatformFeedback
+from cueing.mpc.config import MpcConfig
+from cueing.mpc.controller import MpcCueing
+from cueing.mpc.solvers import BACKENDS, QPStatus, available_backends
+from scenarios.runner import run_scenario
+from scenarios.scenario import MpcSpec, load_scenario
+
+
+class _Recorder:
+    """A QP backend wrapper that keeps every problem it is given (for section 3 and --dump-qp)."""
+
+    def __init__(self, inner) -> None:
+        self.inner, self.name = inner, inner.name
+        self.problems: list[tuple[np.ndarray, ...]] = []
+        self.solutions: list[np.ndarray] = []
+        self.times: list[float] = []
+
+    def setup(self, hessian, rows, x_lower, x_upper) -> None:
+        self.hessian, self.rows = hessian.copy(), rows.copy()
+        self.x_lower, self.x_upper = x_lower.copy(), x_upper.copy()
+        self.inner.setup(hessian, rows, x_lower, x_upper)
+
+    def solve(self, f, lower, upper):
+        solution = self.inner.solve(f, lower, upper)
+        self.problems.append((f.copy(), lower.copy(), upper.copy()))
+        self.solutions.append(solution.x.copy())
+        self.times.append(solution.solve_time_s)
+        return solution
+
+
+class _Timed:
+    """Wraps an algorithm and times its make_step calls."""
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+        self.step_times: list[float] = []
+        self.iterations: list[int] = []
+
+    control_period_s = property(lambda self: self.inner.control_period_s)
+    preview_steps = property(lambda self: self.inner.preview_steps)
+
+    def reset(self, feedback) -> None:
+        self.inner.reset(feedback)
+
+    def make_step(self, reference, feedback):
+        start = time.perf_counter()
+        command = self.inner.make_step(reference, feedback)
+        self.step_times.append(time.perf_counter() - start)
+        self.iterations.append(command.iterations)
+        return command
+
+
+def _stats(seconds: list[float] | np.ndarray) -> dict[str, float]:
+    a = np.asarray(seconds) * 1e6
+    return {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)), "max_us": float(a.max())}
+
+
+def _build_mpc(backend: str, config: MpcConfig, recorder: bool = False):
+    from platform_model.plant import PlatformPlant
+    from platform_model.reference_point import ReferencePoint
+
+    plant = PlatformPlant()
+    workspace = ReferencePoint(plant.design.geometry.eye).workspace(plant.limits, plant.design.stroke_limit())
+    solver = BACKENDS[backend]()
+    if recorder:
+        solver = _Recorder(solver)
+    return MpcCueing(config, workspace, solver), solver
+
+
+def mpc_in_the_loop(backend: str, duration_s: float | None) -> dict:
+    """Section 1: make_step timing in the closed loop with the plant."""
+    sets = ["output.record=false"] + ([f"duration_s={duration_s}"] if duration_s else [])
+    scenario = load_scenario("lap", sets)
+    mpc, _ = _build_mpc(backend, scenario.algorithm.config)
+    timed = _Timed(mpc)
+    with TemporaryDirectory() as out:
+        run_scenario(scenario, out, algorithm=timed)
+    qp = mpc.qp
+    return {
+        "backend": backend,
+        "qp_variables": qp.n,
+        "qp_rows": int(qp.rows.shape[0]),
+        "qp_simple_bounds": qp.n,
+        "step": _stats(timed.step_times),
+        "iterations_median": float(np.median(timed.iterations)),
+        "iterations_max": int(max(timed.iterations)),
+    }
+
+
+def closed_loop(duration_s: float | None) -> dict:
+    """Section 2: real-time factor of the full run, without and with the recording."""
+    out = {}
+    for record in (False, True):
+        sets = [f"output.record={'true' if record else 'false'}"] + ([f"duration_s={duration_s}"] if duration_s else [])
+        scenario = load_scenario("lap", sets)
+        with TemporaryDirectory() as tmp:
+            result = run_scenario(scenario, tmp)
+        steps = result.metrics.steps
+        out["with_recording" if record else "without_recording"] = {
+            "simulated_s": result.simulated_s,
+            "wall_s": result.wall_time_s,
+            "real_time_factor": result.real_time_factor,
+            "per_step_us": {phase: 1e6 * seconds / steps for phase, seconds in result.phase_time_s.items()},
+        }
+    return out
+
+
+def _recorded_qps(duration_s: float | None) -> _Recorder:
+    sets = ["output.record=false"] + ([f"duration_s={duration_s}"] if duration_s else [])
+    scenario = load_scenario("lap", sets)
+    backend = MpcSpec().backend_name
+    mpc, recorder = _build_mpc(backend, scenario.algorithm.config, recorder=True)
+    with TemporaryDirectory() as out:
+        run_scenario(scenario, out, algorithm=mpc)
+    return recorder
+
+
+def backends_on_identical_qps(recorder: _Recorder) -> dict:
+    """Section 3: every backend on the recorded QP sequence."""
+    out = {"qps": len(recorder.problems), "reference_backend": recorder.name, "backends": {}}
+    reference = np.array(recorder.solutions)
+    n_moves = 6  # the first move, the one that is applied
+    for name in available_backends():
+        solver = BACKENDS[name]()
+        solver.setup(recorder.hessian, recorder.rows, recorder.x_lower, recorder.x_upper)
+        xs, times, failures = [], [], 0
+        for problem in recorder.problems:
+            solution = solver.solve(*problem)
+            failures += solution.status != QPStatus.SOLVED
+            xs.append(solution.x)
+            times.append(solution.solve_time_s)
+        xs = np.array(xs)
+        out["backends"][name] = {
+            "solve": _stats(times),
+            "failures": failures,
+            "max_abs_difference_all": float(np.abs(xs - reference).max()),
+            "max_abs_difference_first_move": float(np.abs(xs[:, :n_moves] - reference[:, :n_moves]).max()),
+        }
+    return out
+
+
+def dump_qps(recorder: _Recorder, path: Path) -> None:
+    """Write the recorded QPs in the solver-neutral form of the module docstring."""
+    n = recorder.hessian.shape[0]
+    rows = np.vstack([np.eye(n), recorder.rows])
+    f = np.array([p[0] for p in recorder.problems])
+    lower = np.array([np.concatenate([recorder.x_lower, p[1]]) for p in recorder.problems])
+    upper = np.array([np.concatenate([recorder.x_upper, p[2]]) for p in recorder.problems])
+    np.savez_compressed(path, H=recorder.hessian, A=rows, f=f, lower=lower, upper=upper, x=np.array(recorder.solutions), solve_time_s=np.array(recorder.times))
+
+
+def horizon_sweep(duration_s: float = 30.0, horizons: tuple[int, ...] = (25, 50, 100, 200, 400)) -> dict:
+    """Section 4: per-step cost against the horizon, per backend, the plant replaced by the model."""
+    from scenarios.sources.lap import LapFile
+    from scenarios.targets import CueScaling, TargetMotion
+
+    targets = TargetMotion.build(LapFile(duration_s=duration_s).motion(), 0.01, CueScaling())
+    out = {}
+    for name in available_backends():
+        rows = []
+        for horizon in horizons:
+            config = replace(MpcConfig(), prediction_horizon=horizon, constrained_steps=min(MpcConfig().constrained_steps, horizon))
+            mpc, _ = _build_mpc(name, config)
+            feedback = PlatformFeedback(np.zeros(6), np.zeros(6))
+            mpc.reset(feedback)
+            times = []
+            for k in range(len(targets)):
+                start = time.perf_counter()
+                command = mpc.make_step(CueReference(targets.target[k], targets.perceived[k]), feedback)
+                times.append(time.perf_counter() - start)
+                feedback = PlatformFeedback(command.pose, command.pose_rate)
+            rows.append({"Np": horizon, "Nc": config.control_moves, "qp_variables": mpc.qp.n, "qp_rows": int(mpc.qp.rows.shape[0]), **_stats(times)})
+        out[name] = rows
+    return out
+
+
+def machine() -> dict:
+    """What the numbers were measured on."""
+    import mujoco
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import os
+
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "mujoco": mujoco.__version__, "numpy": np.__version__}
+
+
+def _print(results: dict) -> None:
+    print(f"machine: {results['machine']}")
+    print("\n1. MPC per step in the closed loop (make_step: reference + QP data + solve + command)")
+    print(f"{'backend':8s} {'vars':>5s} {'rows':>5s} {'median us':>10s} {'p99 us':>9s} {'max us':>9s} {'iters med/max':>14s}")
+    for row in results["mpc_in_the_loop"]:
+        s = row["step"]
+        print(f"{row['backend']:8s} {row['qp_variables']:5d} {row['qp_rows']:5d} {s['median_us']:10.1f} {s['p99_us']:9.1f} {s['max_us']:9.1f} {row['iterations_median']:7.0f}/{row['iterations_max']:<6d}")
+    loop = results["closed_loop"]
+    print("\n2. closed loop, default lap (1 kHz physics, 100 Hz cueing)")
+    for key, value in loop.items():
+        print(f"{key:18s} {value['simulated_s']:7.1f} s simulated in {value['wall_s']:6.2f} s: {value['real_time_factor']:6.1f}x real time")
+        print("    where the time goes, per step [us]: " + ", ".join(f"{phase} {us:.1f}" for phase, us in value["per_step_us"].items()))
+    same = results["identical_qps"]
+    print(f"\n3. backends on the same {same['qps']} QPs (recorded with {same['reference_backend']})")
+    print(f"{'backend':8s} {'median us':>10s} {'p99 us':>9s} {'max us':>9s} {'failures':>9s} {'max |dx| first move':>20s} {'max |dx| all':>13s}")
+    for name, row in same["backends"].items():
+        s = row["solve"]
+        print(f"{name:8s} {s['median_us']:10.1f} {s['p99_us']:9.1f} {s['max_us']:9.1f} {row['failures']:9d} {row['max_abs_difference_first_move']:20.2e} {row['max_abs_difference_all']:13.2e}")
+    print(f"\n4. horizon sweep (Nc = {MpcConfig().control_moves} moves, {MpcConfig().constrained_steps} constrained steps; plant replaced by the model)")
+    print(f"{'backend':8s} {'Np':>5s} {'vars':>5s} {'rows':>5s} {'median us':>10s} {'p99 us':>9s}")
+    for name, rows in results["horizon_sweep"].items():
+        for row in rows:
+            print(f"{name:8s} {row['Np']:5d} {row['qp_variables']:5d} {row['qp_rows']:5d} {row['median_us']:10.1f} {row['p99_us']:9.1f}")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the benchmark (``cuebench bench``)."""
+    duration = 20.0 if args.quick else None
+    results = {"machine": machine()}
+    results["mpc_in_the_loop"] = [mpc_in_the_loop(name, duration) for name in available_backends()]
+    results["closed_loop"] = closed_loop(duration)
+    recorder = _recorded_qps(duration)
+    results["identical_qps"] = backends_on_identical_qps(recorder)
+    if args.dump_qp:
+        dump_qps(recorder, Path(args.dump_qp))
+    results["horizon_sweep"] = horizon_sweep(10.0 if args.quick else 30.0)
+    _print(results)
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=2), encoding="utf-8")
+    if args.dump_qp:
+        print(f"\nQPs written to {args.dump_qp}")
+    return 0

@@ -1,0 +1,61 @@
+"""The speed work must not change results: backends agree, dumps are valid, fast = plain."""
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from cueing.mpc.controller import MpcCueing
+from cueing.mpc.solvers import BACKENDS
+from platform_model.plant import PlatformPlant
+from platform_model.reference_point import ReferencePoint
+from scenarios.bench import _recorded_qps, backends_on_identical_qps, dump_qps
+from scenarios.runner import run_scenario
+from scenarios.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    return _recorded_qps(10.0)
+
+
+def test_all_backends_give_the_same_first_move_on_the_same_qps(recorded):
+    result = backends_on_identical_qps(recorded)
+    assert set(result["backends"]) == set(BACKENDS)
+    for name, row in result["backends"].items():
+        assert row["failures"] == 0, name
+        assert row["max_abs_difference_first_move"] < 1e-4, name
+
+
+def test_the_dumped_qps_reload_and_their_solutions_satisfy_their_constraints(recorded, tmp_path):
+    path = tmp_path / "qps.npz"
+    dump_qps(recorded, path)
+    qps = np.load(path)
+    k, n = qps["f"].shape
+    assert qps["H"].shape == (n, n) and qps["A"].shape[1] == n and qps["x"].shape == (k, n)
+    assert qps["lower"].shape == qps["upper"].shape == (k, qps["A"].shape[0]) and qps["solve_time_s"].shape == (k,)
+    ax = np.einsum("mn,kn->km", qps["A"], qps["x"])
+    assert np.all(ax >= qps["lower"] - 1e-6) and np.all(ax <= qps["upper"] + 1e-6)
+    np.testing.assert_allclose(qps["H"], qps["H"].T)
+    # ... and they are the optima: an independent cold solve of the dumped form agrees
+    piqp = pytest.importorskip("piqp")
+    rng = np.random.default_rng(0)
+    for i in rng.choice(k, 10, replace=False):
+        solver = piqp.DenseSolver()
+        solver.setup(np.asfortranarray(qps["H"]), qps["f"][i], None, None, np.asfortranarray(qps["A"]), qps["lower"][i], qps["upper"][i])
+        assert solver.solve() == piqp.PIQP_SOLVED
+        np.testing.assert_allclose(solver.result.x[:60], qps["x"][i][:60], atol=1e-4)
+
+
+def test_the_composed_step_gives_the_plain_closed_loop_trace(tmp_path):
+    scenario = load_scenario("lap", ["duration_s=15", "output.record=false"])
+    plant = PlatformPlant(scenario.plant)
+    workspace = ReferencePoint(plant.design.geometry.eye).workspace(plant.limits, plant.design.stroke_limit())
+    traces = {}
+    for composed in (True, False):
+        algorithm = MpcCueing(scenario.algorithm.config, workspace, BACKENDS[scenario.algorithm.backend_name](), composed=composed)
+        result = run_scenario(scenario, tmp_path / str(composed), algorithm=algorithm)
+        traces[composed] = pq.read_table(result.trace_path)
+    for name in traces[True].column_names:
+        if name in ("solve_time_s", "solver_iterations"):
+            continue
+        np.testing.assert_allclose(traces[True].column(name).to_numpy(), traces[False].column(name).to_numpy(), atol=1e-6, err_msg=name)
