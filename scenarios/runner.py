@@ -41,6 +41,7 @@ from scenarios.metrics import RunMetrics, metrics_from_trace
 from scenarios.recording import RunRecording
 from scenarios.scenario import Scenario
 from scenarios.sources.lap import LapFile
+from scenarios.sources.validation import check_motion
 from scenarios.targets import TargetMotion
 from scenarios.trace import COLUMNS, TraceWriter, group
 
@@ -109,6 +110,7 @@ def _targets(scenario: Scenario, period_s: float, perception: VestibularParamete
         motion, notes = imported.motion, imported.notes
     else:
         motion, notes = scenario.source.motion(), ()
+    check_motion(motion.time_s, motion.specific_force, motion.angular_velocity, motion.name or type(scenario.source).__name__)
     targets = TargetMotion.build(motion, period_s, scenario.scaling, perception)
     duration = scenario.duration_s
     if duration is None:

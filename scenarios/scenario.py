@@ -148,8 +148,8 @@ class Scenario:
 
     def summary(self) -> dict[str, Any]:
         """The scenario as plain data (for metrics.json and reports)."""
-        algorithm_type = next(k for k, v in ALGORITHMS.items() if isinstance(self.algorithm, v))
-        source_type = next(k for k, v in SOURCES.items() if isinstance(self.source, v))
+        algorithm_type = next((k for k, v in ALGORITHMS.items() if isinstance(self.algorithm, v)), type(self.algorithm).__name__)
+        source_type = next((k for k, v in SOURCES.items() if isinstance(self.source, v)), type(self.source).__name__)
         data = to_dict(self)
         data["source"] = {"type": source_type, **to_dict(self.source)}
         data["algorithm"] = {"type": algorithm_type, **to_dict(self.algorithm)}

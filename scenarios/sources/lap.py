@@ -34,6 +34,9 @@ class LapFile:
         Replay from this time in the file [s].
     duration_s : float or None
         Replay this long [s]; to the end of the file when None.
+    repeat : int
+        Replay the (windowed) lap this many times back to back (for long soak runs; a
+        closed-loop lap like the default one joins up smoothly).
     """
 
     path: str = ""
@@ -41,12 +44,15 @@ class LapFile:
     column_map: str = ""
     start_s: float = 0.0
     duration_s: float | None = None
+    repeat: int = 1
 
     def __post_init__(self) -> None:
         if not self.column_map and self.format not in FORMATS:
             raise InputError(f"unknown lap format '{self.format}'", fix=f"use one of {', '.join(FORMATS)} or a column map")
         if self.start_s < 0 or (self.duration_s is not None and self.duration_s <= 0):
             raise InputError("lap start_s must be >= 0 and duration_s > 0")
+        if self.repeat < 1:
+            raise InputError(f"lap repeat must be >= 1, got {self.repeat}")
 
     @property
     def file(self) -> Path:
@@ -65,8 +71,13 @@ class LapFile:
                 f"the replay window [{self.start_s}, {end}] s holds fewer than two samples (the lap lasts {motion.duration_s:.1f} s)",
                 source=str(self.file),
             )
-        windowed = VehicleMotion(motion.time_s[keep] - motion.time_s[keep][0], motion.specific_force[keep], motion.angular_velocity[keep], motion.name)
-        return ImportedLap(windowed, lap.notes)
+        time = motion.time_s[keep] - motion.time_s[keep][0]
+        force, rate = motion.specific_force[keep], motion.angular_velocity[keep]
+        if self.repeat > 1:  # back to back, one sampling interval between the laps
+            step = float(np.median(np.diff(time)))
+            time = np.concatenate([time + k * (time[-1] + step) for k in range(self.repeat)])
+            force, rate = np.tile(force, (self.repeat, 1)), np.tile(rate, (self.repeat, 1))
+        return ImportedLap(VehicleMotion(time, force, rate, motion.name), lap.notes)
 
     def motion(self) -> VehicleMotion:
         """The replayed motion at the file's own sampling."""
