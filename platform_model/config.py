@@ -51,6 +51,16 @@ class PlantConfig:
         DOF the Table 1 acceleration at neutral (headroom for servo transients) [-].
     stroke_margin_m : float
         Extra jack stroke beyond what each DOF's full range alone needs [m].
+    feedforward : bool
+        Inverse-dynamics feedforward in the drives: each servo target gets
+        ``(kv v_ref + (M_a a_ref + c_a)_j) / kp``, the force that the reference velocity and
+        acceleration need, with ``M_a`` the mass matrix in actuator coordinates and ``c_a``
+        the Coriolis and centrifugal forces. Each drive
+        then follows its setpoint with the transport delay alone (the paper's "perfect
+        tracking with a fixed time delay"), and the DOFs do not shake each other. With
+        plain PD servos (False) a setpoint inside Table 1 for every DOF was measured at
+        1.59 times the yaw acceleration limit in the plant (sway at 3.6 m/s^2 alone gives
+        the turntable ~0.2 of its limit), plus the servo's own overshoot and lag.
     """
 
     physics_timestep_s: float = 0.001
@@ -58,6 +68,7 @@ class PlantConfig:
     transport_delay_s: float = 0.02
     force_margin: float = 2.0
     stroke_margin_m: float = 0.005
+    feedforward: bool = True
 
     def __post_init__(self) -> None:
         for name in ("physics_timestep_s", "control_period_s", "force_margin"):

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from platform_model.build import RigDesign, build_model
+from platform_model.build import build_model
 from platform_model.config import PlantConfig
 from platform_model.kinematics import RigKinematics
 from platform_model.limits import TABLE_1, WorkspaceLimits
@@ -71,10 +71,17 @@ _UNCLAMPED = np.zeros(6, dtype=bool)
 _UNCLAMPED.flags.writeable = False
 
 
-def _hermite_basis(substeps: int) -> np.ndarray:
-    """Cubic Hermite basis at the ends of the physics substeps of one period, (substeps, 4)."""
-    tau = np.arange(1, substeps + 1) / substeps
-    return np.stack(
+def _hermite_basis(substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cubic Hermite basis at the starts of the physics substeps of one period, (substeps, 4),
+    and its first and second derivatives in the normalised time (divided by ``T`` and
+    ``T^2`` they give the velocity and the acceleration).
+
+    At the starts: a physics step computes its forces from the state at its start, so the
+    reference it is given must be that moment's (taking the ends put the velocity
+    feedforward ``kv a dt`` ahead: +18 % acceleration at each acceleration step).
+    """
+    tau = np.arange(0, substeps) / substeps
+    value = np.stack(
         [
             2 * tau**3 - 3 * tau**2 + 1,  # q0
             tau**3 - 2 * tau**2 + tau,  # T * v0
@@ -83,6 +90,9 @@ def _hermite_basis(substeps: int) -> np.ndarray:
         ],
         axis=1,
     )
+    slope = np.stack([6 * tau**2 - 6 * tau, 3 * tau**2 - 4 * tau + 1, 6 * tau - 6 * tau**2, 3 * tau**2 - 2 * tau], axis=1)
+    curvature = np.stack([12 * tau - 6, 6 * tau - 4, 6 - 12 * tau, 6 * tau - 2], axis=1)
+    return value, slope, curvature
 
 
 class PlatformPlant:
@@ -101,7 +111,8 @@ class PlatformPlant:
     control period the servo targets are interpolated between the previous and the new
     actuator targets at every physics step: a cubic Hermite curve when the pose rate at
     the end of the period is given (velocity continuous across periods), else a straight
-    line. The transport delay is MuJoCo's own actuator delay.
+    line. With ``PlantConfig.feedforward`` the targets also carry the drives'
+    inverse-dynamics feedforward. The transport delay is MuJoCo's own actuator delay.
     """
 
     def __init__(self, config: PlantConfig = PlantConfig(), limits: WorkspaceLimits = TABLE_1) -> None:
@@ -130,7 +141,13 @@ class PlatformPlant:
         self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
         self._leg_sites = np.array([[model.site(f"{j}_base").id, model.site(f"{j}_top").id] for j in JACKS])
         self._substeps = config.substeps
-        self._basis = _hermite_basis(self._substeps)
+        self._basis, slope, curvature = _hermite_basis(self._substeps)
+        self._slope = slope / config.control_period_s
+        self._curvature = curvature / config.control_period_s**2
+        self._kp = model.actuator_gainprm[self._actuators, 0].copy()
+        self._kv = -model.actuator_biasprm[self._actuators, 2]
+        self._mass = np.zeros((model.nv, model.nv))
+        self._reference_data = mujoco.MjData(model)  # the rig at the setpoint (feedforward)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
         self._knots = np.zeros((4, len(ACTUATORS)))
         self._sensor_flag = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
@@ -195,10 +212,50 @@ class PlatformPlant:
         knots = self._knots
         knots[0], knots[1], knots[2], knots[3] = self._last_target, period * start_rate, target, period * rate
         np.matmul(self._basis, knots, out=self._targets)
+        if self.config.feedforward:
+            reference_rate = np.linalg.solve(jacobian, rate)  # the pose rate that was applied
+            self._targets += self._feedforward(report.applied, reference_rate, jacobian, self._slope @ knots, self._curvature @ knots)
         np.minimum(np.maximum(self._targets, self._ctrl_low, out=self._targets), self._ctrl_high, out=self._targets)
         self._last_target = target
         self._last_rate = rate
         return report
+
+    def _feedforward(
+        self, pose: np.ndarray, pose_rate: np.ndarray, jacobian: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+    ) -> np.ndarray:
+        """Target offsets of the inverse-dynamics feedforward (:class:`PlantConfig`).
+
+        The dynamics are evaluated at the setpoint, not at the measured state: the drives
+        act on this setpoint one transport delay from now, when the rig is there.
+
+        Parameters
+        ----------
+        pose, pose_rate : numpy.ndarray
+            The pose setpoint at the end of the period and its rate, (6,) [m, rad; m/s, rad/s].
+        jacobian : numpy.ndarray
+            d(actuator lengths)/d(pose) there, (6, 6).
+        velocity, acceleration : numpy.ndarray
+            Reference actuator velocities and accelerations at the substeps, (substeps, 6)
+            [m/s, rad/s; m/s^2, rad/s^2].
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(kv v + M_a a + c_a) / kp`` per substep, (substeps, 6) [m, rad], with
+            ``M_a = J^-T M J^-1`` the mass matrix in actuator coordinates and ``c_a`` the
+            Coriolis and centrifugal forces there (gravity is compensated on the moving
+            bodies).
+        """
+        model, ref = self.model, self._reference_data
+        ref.qpos[self._qpos] = pose  # the DOF joints are the pose coordinates
+        ref.qvel[self._dof] = pose_rate
+        mujoco.mj_fwdPosition(model, ref)
+        mujoco.mj_fwdVelocity(model, ref)
+        mujoco.mj_fullM(model, ref, self._mass)
+        inverse = np.linalg.inv(jacobian)
+        mass = inverse.T @ self._mass[np.ix_(self._dof, self._dof)] @ inverse
+        bias = inverse.T @ (ref.qfrc_bias - ref.qfrc_gravcomp)[self._dof]
+        return (velocity * self._kv + acceleration @ mass.T + bias) / self._kp
 
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""

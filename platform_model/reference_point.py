@@ -52,8 +52,11 @@ class ReferencePoint:
         self._r = tuple(float(v) for v in self.offset)
 
     def _shift(self, pose: np.ndarray, rate: np.ndarray, sign: float) -> tuple[np.ndarray, np.ndarray]:
-        """``pose[:3] + sign (R r - r)`` and ``rate[:3] + sign omega x (R r)``."""
+        """``pose[:3] + sign (R r - r)`` and ``rate[:3] + sign omega x (R r)``; NaN for a
+        non-finite orientation (``cos(inf)`` has no value), so that the fault shows."""
         roll, pitch, yaw = float(pose[3]), float(pose[4]), float(pose[5])
+        if not math.isfinite(roll + pitch + yaw):
+            return np.full(6, np.nan), np.full(6, np.nan)
         cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
         rx, ry, rz = self._r
         # lever = R r with R = Rz(yaw) Ry(pitch) Rx(roll)

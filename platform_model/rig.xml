@@ -30,9 +30,13 @@
   <compiler angle="radian" autolimits="true" inertiafromgeom="true"/>
 
   <!-- 1 ms physics step (the control period of 10 ms is an integer multiple, checked in
-       plant.py). implicitfast integrates the servo damping implicitly. Contacts are not
-       needed by the mechanism and are disabled; joint limits stay active. -->
-  <option timestep="0.001" integrator="implicitfast" gravity="0 0 -9.81">
+       plant.py). Semi-implicit Euler: the servos (wn h = 0.13, 2 zeta wn h = 0.18) are well
+       inside its stability limit, and qacc and the accelerometer then report the acceleration
+       the integrator applies. implicitfast does not: it treats the servo damping kv implicitly,
+       which adds h kv to the mass in the velocity update (+18 % on the surge carriage) while
+       qacc stays M^-1 f, so every measured acceleration read 18 % high in steady state.
+       Contacts are not needed by the mechanism and are disabled; joint limits stay active. -->
+  <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81">
     <flag contact="disable"/>
   </option>
 

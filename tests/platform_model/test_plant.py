@@ -196,7 +196,56 @@ def test_smooth_motion_gives_smooth_forces_for_a_long_time(plant):
 
 
 @pytest.mark.parametrize("dof", DOF_NAMES)
-def test_tracks_a_2_hz_sine_within_5_percent_and_15_degrees(plant, dof):
+def test_with_feedforward_a_2_hz_sine_is_followed_with_the_transport_delay_alone(plant, dof):
     response = sine_response(plant, dof, 2.0)
+    assert abs(response.gain - 1.0) <= 0.002
+    assert abs(response.phase_deg) <= 0.2
+
+
+@pytest.fixture(scope="module")
+def pd_plant():
+    return PlatformPlant(PlantConfig(feedforward=False))
+
+
+@pytest.mark.parametrize("dof", DOF_NAMES)
+def test_pd_servos_alone_track_a_2_hz_sine_within_5_percent_and_15_degrees(pd_plant, dof):
+    response = sine_response(pd_plant, dof, 2.0)
     assert abs(response.gain - 1.0) <= 0.05
     assert 0.0 <= response.phase_deg <= 15.0
+
+
+def accelerate_all(plant, fraction=0.9, periods=6):
+    """Every DOF at once: accelerate, reverse, come back to rest (a C1 setpoint curve with
+    piecewise-constant acceleration); the peak measured acceleration per DOF over its limit."""
+    plant.reset()
+    period, a = plant.config.control_period_s, fraction * TABLE_1.acceleration
+    profile = [0] * 3 + [1] * periods + [-1] * (2 * periods) + [1] * periods + [0] * 30
+    pose, rate, peak = np.zeros(6), np.zeros(6), np.zeros(6)
+    for sign in profile:
+        pose += rate * period + 0.5 * sign * a * period**2
+        rate += sign * a * period
+        plant.command(pose, rate)
+        peak = np.maximum(peak, np.abs(plant.step().acceleration) / TABLE_1.acceleration)
+    return peak
+
+
+def test_feedforward_keeps_the_dofs_from_shaking_each_other(plant, pd_plant):
+    assert np.all(accelerate_all(plant) <= 0.9 * 1.04)
+    assert accelerate_all(pd_plant).max() > 1.0  # the same setpoint takes PD servos beyond Table 1
+
+
+def test_measured_acceleration_is_the_applied_one(plant):
+    """A constant setpoint acceleration reads as itself in qacc and at the eye.
+
+    (Regression: with the implicitfast integrator qacc read 18 % high in steady state.)
+    """
+    plant.reset()
+    period, a = plant.config.control_period_s, 2.0
+    pose, rate = np.zeros(6), np.zeros(6)
+    for _ in range(40):
+        pose[0] += rate[0] * period + 0.5 * a * period**2
+        rate[0] += a * period
+        plant.command(pose, rate)
+        state = plant.step()
+    assert state.acceleration[0] == pytest.approx(a, rel=0.005)
+    assert state.eye_specific_force[0] == pytest.approx(a, rel=0.005)
