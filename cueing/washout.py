@@ -9,8 +9,10 @@ frame of the motion reference point (ISO 8855, ``f = a - g``):
   With no free integrator left, the platform returns to neutral: the washout;
 - **tilt coordination** (pitch from f_x, roll from f_y): a second-order low-pass of the
   specific force, divided by g into a tilt angle (``pitch = -asin(f_x / g)``: nose-up for a
-  forward acceleration; ``roll = asin(f_y / g)``), rate-limited below the rotation
-  perception threshold and angle-limited;
+  forward acceleration; ``roll = asin(f_y / g)``), angle-limited, and followed by the tilt
+  angle at a rate limited below the rotation perception threshold (the wanted angle's own
+  rate plus the gap over a time constant: the rate never jumps, so the platform's
+  acceleration stays bounded where a plain rate limiter engages and lets go);
 - **rotational** (roll, pitch, yaw rate): a second-order high-pass, integrated to an angle.
 
 The filters are python-control transfer functions, sampled with a zero-order hold. The
@@ -90,15 +92,19 @@ class TiltChannel:
         the MPC's default.
     angle_limit_deg : float
         Largest tilt angle [deg].
+    catch_up_s : float
+        Time constant with which the tilt angle closes the gap to the wanted angle once the
+        rate limit lets go [s].
     """
 
     natural_frequency_rad_s: float = 1.0
     damping: float = 1.0
     rate_limit_deg_s: float = 2.85
     angle_limit_deg: float = 11.0
+    catch_up_s: float = 0.1
 
     def __post_init__(self) -> None:
-        _positive(self, "natural_frequency_rad_s", "damping", "rate_limit_deg_s", "angle_limit_deg")
+        _positive(self, "natural_frequency_rad_s", "damping", "rate_limit_deg_s", "angle_limit_deg", "catch_up_s")
 
     def lowpass_tf(self) -> ct.TransferFunction:
         """Specific force -> low-passed specific force."""
@@ -200,6 +206,7 @@ class ClassicalWashout:
         self._tilt = [_Filter(ch.lowpass_tf(), period_s) for ch in (config.tilt_pitch, config.tilt_roll)]
         self._rotation = [_Filter(ch.angle_tf(), period_s) for ch in (config.roll, config.pitch, config.yaw)]
         self._tilt_angle = np.zeros(2)
+        self._tilt_rate = np.zeros(2)
 
     @property
     def control_period_s(self) -> float:
@@ -216,6 +223,7 @@ class ClassicalWashout:
         for f in (*self._translation, *self._tilt, *self._rotation):
             f.reset()
         self._tilt_angle[:] = 0.0
+        self._tilt_rate[:] = 0.0
 
     def make_step(self, reference: CueReference, feedback: PlatformFeedback) -> CueCommand:
         """Filter the scaled target stimulus into the reference-point pose and rate."""
@@ -229,14 +237,21 @@ class ClassicalWashout:
         for k, (channel, f, sign, axis) in enumerate(
             ((self.config.tilt_pitch, self._tilt[0], -1.0, 0), (self.config.tilt_roll, self._tilt[1], 1.0, 1))
         ):
-            low, _ = f.step(force[axis])
+            low, low_rate = f.step(force[axis])
+            ratio = low / GRAVITY
             limit = math.radians(channel.angle_limit_deg)
-            wanted = sign * math.asin(max(-1.0, min(1.0, low / GRAVITY)))
-            wanted = max(-limit, min(limit, wanted))
-            step = math.radians(channel.rate_limit_deg_s) * self._period
-            new = self._tilt_angle[k] + max(-step, min(step, wanted - self._tilt_angle[k]))
-            tilt_rate[k] = (new - self._tilt_angle[k]) / self._period
-            self._tilt_angle[k] = new
+            wanted, wanted_rate = limit * (1.0 if ratio > 0 else -1.0), 0.0
+            if abs(ratio) < 1.0 and abs(math.asin(ratio)) < limit:
+                wanted = sign * math.asin(ratio)
+                wanted_rate = sign * low_rate / (GRAVITY * math.sqrt(1.0 - ratio * ratio))
+            elif ratio != 0.0:
+                wanted *= sign
+            max_rate = math.radians(channel.rate_limit_deg_s)
+            new_rate = wanted_rate + (wanted - self._tilt_angle[k]) / channel.catch_up_s
+            new_rate = max(-max_rate, min(max_rate, new_rate))
+            # trapezoidal: pose and rate consistent for the plant's cubic interpolation
+            self._tilt_angle[k] += 0.5 * (self._tilt_rate[k] + new_rate) * self._period
+            self._tilt_rate[k] = tilt_rate[k] = new_rate
         for i, f in enumerate(self._rotation):
             pose[3 + i], rate[3 + i] = f.step(stimulus[3 + i])
         pose[4] += self._tilt_angle[0]

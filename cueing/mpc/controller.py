@@ -22,10 +22,15 @@ Per control period (:meth:`MpcCueing.make_step`):
 3. **QP.** Only vectors change: ``f``, and the row bounds. Tilt coordination is not
    programmed anywhere: gravity in the model makes tilting the cheapest way to render a
    sustained specific force.
-4. **Command.** The model's state after the first move: pose and pose rate at the end of
-   the period. Consecutive commands are the integral of the applied inputs, so a change of
-   plan never makes the setpoint jump (taking a pose further along the plan, to "lead" the
-   delay, did: a 3 kN surge force spike each time the plan changed).
+4. **Command.** The pose rate at the end of the period is the model's after the first move
+   (translational velocities, and the angular-rate inputs); the pose is the last command
+   plus the trapezoidal integral of the two rates, ``p + (v_prev + v) T / 2``. So the
+   commands are an exact double integrator with one constant acceleration per period,
+   bounded by the QP's input and input-rate limits, and the cubic curve the plant draws
+   through pose and rate is that parabola: neither the feedback correction of the model
+   (item 1) nor a change of plan makes the setpoint jump (taking a pose further along the
+   plan, to "lead" the delay, did: a 3 kN surge force spike each time the plan changed; so
+   did the correction itself, 6 e / T^2 of Hermite acceleration for a correction e).
 
 A failed, non-finite or late solve never reaches the output: the controller follows the
 shifted previous plan (status ``FALLBACK``), and when that plan is used up it holds the
@@ -204,6 +209,7 @@ class MpcCueing:
         self._plan: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # x_aug, u_prev, z
         self._plan_age = 0
         self._last_pose = feedback.pose.copy()
+        self._last_rate = feedback.velocity.copy()
         self.last_solution = None
 
     @staticmethod
@@ -280,7 +286,9 @@ class MpcCueing:
         if pose is None:
             status = StepStatus.HOLD
             pose, rate, u_now = self._last_pose.copy(), np.zeros(6), np.zeros(6)
-        self._last_pose = pose
+        else:  # the trapezoidal integral of the rates (item 4 of the module docstring)
+            pose = self._last_pose + (0.5 * self.config.control_period_s) * (self._last_rate + rate)
+        self._last_pose, self._last_rate = pose, rate
         x[:] = self._propagate @ np.concatenate((x, u_now))  # the model, driven by what was applied
         self._u_prev[:] = u_now
         if status == StepStatus.HOLD:  # the command stands still: so does the model

@@ -9,7 +9,7 @@ from cueing.interface import CueReference, PlatformFeedback, StepStatus
 from cueing.mpc.config import MpcConfig, MpcWeights
 from cueing.mpc.controller import MpcCueing
 from cueing.mpc.prediction import augment, build_prediction, constrained_steps, move_steps
-from cueing.mpc.solvers import DaqpActiveSet, PiqpDense, QPSolution, QPStatus
+from cueing.mpc.solvers import DaqpActiveSet, PiqpDense
 from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES, build_perception_model
 from cueing.vestibular import GRAVITY, REST_STIMULUS, perceive
 from platform_model.limits import TABLE_1, CoupledLimit, ReferenceWorkspace
@@ -196,28 +196,9 @@ def test_preview_starts_before_the_step_and_constant_reference_does_not():
         assert moved_early == preview
 
 
-class FailingSolver:
-    """Wraps a real backend; reports failure on the steps listed (or always)."""
-
-    name = "failing"
-
-    def __init__(self, inner, fail):
-        self.inner, self.fail, self.calls = inner, fail, 0
-
-    def setup(self, hessian, rows, x_lower, x_upper):
-        self.inner.setup(hessian, rows, x_lower, x_upper)
-
-    def solve(self, f, lower, upper):
-        solution = self.inner.solve(f, lower, upper)
-        self.calls += 1
-        if self.fail(self.calls):
-            return QPSolution(np.full_like(solution.x, np.nan), QPStatus.NUMERICAL, 0, 0.0, solution.row_multipliers, solution.bound_multipliers)
-        return solution
-
-
-def test_forced_solver_failure_gives_a_finite_in_workspace_flagged_command():
+def test_forced_solver_failure_gives_a_finite_in_workspace_flagged_command(faulty_solver):
     stimulus, perceived = step_target(1.5, n=700)
-    solver = FailingSolver(DaqpActiveSet(), lambda call: 200 <= call < 600)
+    solver = faulty_solver(DaqpActiveSet(), fail=lambda call: 200 <= call < 600)
     mpc = MpcCueing(MpcConfig(), WORKSPACE, solver)
     statuses = []
     poses, _ = run_ideal(mpc, stimulus, perceived, lambda k, c: statuses.append(c.status))
@@ -231,18 +212,22 @@ def test_forced_solver_failure_gives_a_finite_in_workspace_flagged_command():
     assert np.all(statuses[600:] == StepStatus.OK)  # recovers
 
 
-def test_a_late_solve_counts_as_failed():
-    stimulus, perceived = step_target(1.5, n=50)
-
-    class Slow(FailingSolver):
-        def solve(self, *args):
-            s = self.inner.solve(*args)
-            return QPSolution(s.x, s.status, s.iterations, 1.0, s.row_multipliers, s.bound_multipliers)
-
-    mpc = MpcCueing(MpcConfig(time_budget_s=0.005), WORKSPACE, Slow(DaqpActiveSet(), lambda c: False))
+def test_a_late_solve_counts_as_failed(faulty_solver):
+    stimulus, perceived = step_target(1.5, n=20)
+    solver = faulty_solver(DaqpActiveSet(), sleep_s=lambda call: 0.006)
+    mpc = MpcCueing(MpcConfig(time_budget_s=0.005), WORKSPACE, solver)
     statuses = []
     run_ideal(mpc, stimulus, perceived, lambda k, c: statuses.append(c.status))
     assert all(s != StepStatus.OK for s in statuses)
+
+
+def test_a_solver_claiming_success_with_nan_is_not_believed(faulty_solver):
+    stimulus, perceived = step_target(1.5, n=200)
+    mpc = MpcCueing(MpcConfig(), WORKSPACE, faulty_solver(DaqpActiveSet(), lie=lambda call: call % 3 == 0))
+    statuses = []
+    poses, _ = run_ideal(mpc, stimulus, perceived, lambda k, c: statuses.append(c.status))
+    assert np.all(np.isfinite(poses))
+    assert [s == StepStatus.FALLBACK for s in statuses[2::3]] == [True] * len(statuses[2::3])
 
 
 def test_backends_agree_on_the_first_move():
