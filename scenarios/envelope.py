@@ -2,48 +2,103 @@
 
 Whatever the algorithm sends, the setpoint that reaches the servos is finite, inside the
 Table 1 position ranges and the jack strokes, and its velocity and acceleration stay
-inside Table 1. Per DOF and control period, the envelope moves its own setpoint (a double
-integrator sampled at the control period) toward the requested pose:
+inside Table 1 - not only at the control instants but all along the curve the plant
+follows between them. The plant interpolates each period with a cubic Hermite curve
+through the pose and rate at both ends (:class:`platform_model.plant.PlatformPlant`), so
+the envelope judges exactly that curve: from its own end state ``(p, v)`` of the last
+period to the requested ``(p_req, v_req)``, the curve's acceleration runs linearly from
+``a0 = (6 d - (4 v + 2 v_req) T) / T^2`` to ``a1 = (-6 d + (2 v + 4 v_req) T) / T^2``
+(``d = p_req - p``) and its velocity peaks where the acceleration crosses zero.
 
-1. requested velocity: the gap ``e = p_req - p`` is closed at ``e / T``, but no faster,
-   relative to the request's own motion (its step since the last request, when that is a
-   feasible speed), than what still stops on the request: a smooth request passes
-   unchanged, a jump is approached without overshoot;
-2. acceleration limit: ``|v_new - v| <= a_max T``; velocity limit: ``|v_new| <= v_max``;
-3. braking distance: toward each end of the range, ``v_new`` stays small enough to stop
-   inside it (discrete form ``-b T / 2 + sqrt((b T / 2)^2 + 2 b d)`` with ``b = 0.85 a_max``:
-   the last steps of a sampled stop need up to 10 % more than ``b``);
-4. jack strokes, best effort: the same braking bound on each jack's extension rate
+Per DOF and control period:
+
+1. **pass**: a request whose curve keeps ``|a0|, |a1| <= a_max``, its peak velocity and
+   ``|v_req|`` within ``v_max``, ``|p_req|`` inside the range and ``v_req`` able to stop
+   before the end of the range (item 3) goes through unchanged, pose and rate, bit for bit;
+2. otherwise the envelope **intervenes** and moves its own setpoint as a double integrator
+   with one constant acceleration per period (so pose and rate are consistent and the
+   Hermite curve is that parabola exactly): the end velocity aims at the request, moving
+   with the request's own rate (limited to ``v_max``) plus ``K e`` for the gap ``e`` (``K`` = :data:`_APPROACH_GAIN`), but no faster than
+   what still stops on the request (braking at ``b = 0.85 a_max``); then
+   ``|v_new - v| <= a_max T`` and ``|v_new| <= v_max``;
+3. **range braking** (both branches): toward each end of the range the end velocity stays
+   small enough to stop inside it, ``v^2 / (2 b) + b T^2 / 8 <= room``, the room counted
+   from the end of the period (``p_new = p + (v + v_new) T / 2``);
+4. **jack strokes**, best effort: the same braking bound on each jack's extension rate
    (through the jack Jacobian; a violating heave/roll/pitch velocity gets the least-norm
    correction that meets it), then the acceleration limit again;
-5. ``p_new = p + v_new T``; a pose still outside a stroke is scaled toward neutral, the
-   last resort that guarantees the strokes, and reported.
+5. a pose still outside a stroke is scaled toward neutral, the last resort that
+   guarantees the strokes, and reported.
 
-The limits are those of the setpoint; the servos following it add a little (a step of
-setpoint acceleration is overshot by up to 7 %), hence ``acceleration_fraction`` below 1.
-
-A request that is already inside the envelope passes unchanged (pose and rate); every
-other step is an *intervention*, counted per DOF. On a **fault** - a non-finite request,
-the algorithm holding its pose for ``hold_fault_s`` (it only holds when its solver keeps
+The limits are those of the setpoint; the plant following it adds a little, hence
+``acceleration_fraction`` below 1. With the drives' inverse-dynamics feedforward
+(:class:`platform_model.config.PlantConfig`) a single DOF follows a setpoint acceleration
+within 4 %; with all six DOFs driven at once by a hostile algorithm (the rogue of
+``tests/scenarios/test_properties.py``: bang-bang accelerations, jumps, buzzing) the
+largest measured acceleration was 1.12 times the setpoint limit, so the default 0.85 keeps
+the plant at or below 0.95 of Table 1.
+Every intervention is counted per DOF. On a **fault** - a non-finite request, the
+algorithm holding its pose for ``hold_fault_s`` (it only holds when its solver keeps
 failing), or the source ending - the envelope latches and returns the platform to neutral
-by the same law with the target neutral and ``return_fraction`` of the Table 1 velocity
-and acceleration: a trapezoidal-velocity move that stops at neutral. The reason is kept.
+by the law of item 2 with the target neutral and ``return_fraction`` of the Table 1
+velocity and acceleration (a trapezoidal-velocity move that stops at neutral); range and
+stroke braking keep the full acceleration. The reason is kept.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from platform_model.limits import WorkspaceLimits
+from platform_model.limits import DOF_NAMES, CoupledLimit, DofLimit, WorkspaceLimits
 from platform_model.workspace import WorkspaceClamp
 from scenarios.errors import InputError
 
 
 _BRAKING_SHARE = 0.85
 """Share of the acceleration limit planned for braking before the end of a range [-]."""
+
+_JACK_CLEARANCE_M = 0.0005
+"""How far inside the stroke bound the jack braking aims [m]. A jack held against its bound
+creeps by second-order kinematics as the other DOFs move; aiming at the bound itself let
+that creep trigger the last-resort clamp, whose pose step broke the acceleration limit
+(once in 200 property-test examples)."""
+
+_APPROACH_GAIN = 20.0
+"""Gain ``K`` of the approach to a request the envelope cannot pass [1/s]. With one
+constant acceleration per period the gap then shrinks like ``z^2 - (1 - K T / 2) z +
+K T / 2``, whose roots (0.77 and 0.13 at ``K T = 0.2``) are real: no overshoot."""
+
+
+def _stop_speed(room: float, v: float, brake: float, t: float) -> float:
+    """Largest end velocity toward an end ``room`` away that can still stop before it.
+
+    From ``v_new^2 / (2 b) + b t^2 / 8 <= room - (v + v_new) t / 2`` [m/s or rad/s]: the
+    trapezoidal positions of a stop at ``b`` need at most ``b t^2 / 8`` more than the
+    continuous ``v^2 / (2 b)`` (a last period slower than ``b``). When not even stopping
+    now fits, zero: the caller's acceleration limit then brakes as hard as allowed.
+    """
+    r = 2.0 * brake * (room - 0.5 * v * t - 0.125 * brake * t * t)
+    if r <= 0.0:
+        return 0.0
+    bt = brake * t
+    return 0.5 * (-bt + math.sqrt(bt * bt + 4.0 * r))
+
+
+def _segment_within(p: float, v: float, goal: float, rate: float, accel: float, speed: float, t: float) -> bool:
+    """Whether the Hermite curve from ``(p, v)`` to ``(goal, rate)`` over ``t`` keeps its
+    acceleration within ``accel`` and its velocity within ``speed``."""
+    d = goal - p
+    a0 = (6.0 * d - (4.0 * v + 2.0 * rate) * t) / (t * t)
+    a1 = (-6.0 * d + (2.0 * v + 4.0 * rate) * t) / (t * t)
+    if not (-accel <= a0 <= accel and -accel <= a1 <= accel and -speed <= rate <= speed):
+        return False
+    if a0 * a1 < 0.0:  # the velocity peaks inside the period
+        peak = v + 0.5 * a0 * (t * a0 / (a0 - a1))
+        return -speed <= peak <= speed
+    return True
 
 
 @dataclass(frozen=True)
@@ -53,11 +108,15 @@ class EnvelopeConfig:
     Parameters
     ----------
     position_fraction : float
-        Fraction of each Table 1 position range the setpoints may use [-].
+        Fraction of each Table 1 position range and of each jack's half stroke the
+        setpoints may use [-]. Below 1 by default: the plant's end stops sit at Table 1's
+        ranges and at the strokes, and a servo that touches one meets a stiff constraint
+        (measured: 1.6 times the heave acceleration limit when a jack rod reached its stop).
     velocity_fraction : float
         Fraction of each Table 1 velocity limit [-].
     acceleration_fraction : float
-        Fraction of each Table 1 acceleration limit [-].
+        Fraction of each Table 1 acceleration limit [-]; above 0.85 the plant is no longer
+        guaranteed to stay inside Table 1 (module docstring).
     return_fraction : float
         Fraction of the velocity and acceleration limits used to return to neutral after
         a fault [-].
@@ -65,9 +124,9 @@ class EnvelopeConfig:
         An algorithm that holds its pose (status HOLD) this long is a fault [s].
     """
 
-    position_fraction: float = 1.0
+    position_fraction: float = 0.99
     velocity_fraction: float = 1.0
-    acceleration_fraction: float = 0.93  # the servos overshoot a setpoint acceleration step by up to 7 %
+    acceleration_fraction: float = 0.85
     return_fraction: float = 0.25
     hold_fault_s: float = 0.5
 
@@ -78,6 +137,23 @@ class EnvelopeConfig:
                 raise InputError(f"envelope.{name} must be in (0, 1], got {value!r}")
         if not (math.isfinite(self.hold_fault_s) and self.hold_fault_s > 0):
             raise InputError(f"envelope.hold_fault_s must be > 0, got {self.hold_fault_s!r}")
+
+    def limits(self, table: WorkspaceLimits) -> WorkspaceLimits:
+        """The limits the envelope enforces: ``table`` times the three fractions."""
+        return WorkspaceLimits(
+            **{
+                name: DofLimit(
+                    self.position_fraction * table.dof(name).position,
+                    self.velocity_fraction * table.dof(name).velocity,
+                    self.acceleration_fraction * table.dof(name).acceleration,
+                )
+                for name in DOF_NAMES
+            }
+        )
+
+    def strokes(self, strokes: CoupledLimit) -> CoupledLimit:
+        """The jack-stroke limit the envelope enforces: ``strokes`` times ``position_fraction``."""
+        return replace(strokes, bound=tuple(self.position_fraction * b for b in strokes.bound))
 
 
 @dataclass(frozen=True)
@@ -124,10 +200,11 @@ class SafetyEnvelope:
         self.config = config
         # plain floats: the envelope runs every control period on 6-vectors, where scalar
         # arithmetic is several times faster than numpy's per-call overhead
-        self._position = [config.position_fraction * float(v) for v in limits.position]
-        self._velocity = [config.velocity_fraction * float(v) for v in limits.velocity]
-        self._acceleration = [config.acceleration_fraction * float(v) for v in limits.acceleration]
-        self._clamp = clamp
+        enforced = config.limits(limits)
+        self._position = [float(v) for v in enforced.position]
+        self._velocity = [float(v) for v in enforced.velocity]
+        self._acceleration = [float(v) for v in enforced.acceleration]
+        self._clamp = WorkspaceClamp(enforced, clamp.kinematics, config.position_fraction * clamp.half_stroke_m)
         self._period = period_s
         self._hold_steps = max(1, int(round(config.hold_fault_s / period_s)))
         self.reset(np.zeros(6))
@@ -141,7 +218,6 @@ class SafetyEnvelope:
         """Start at rest at ``pose`` with no fault."""
         self._pose = [float(v) for v in pose]
         self._rate = [0.0] * 6
-        self._last_request = list(self._pose)
         self._fault: str | None = None
         self._holding = 0
 
@@ -150,37 +226,48 @@ class SafetyEnvelope:
         if self._fault is None:
             self._fault = reason
 
-    def _brake_jacks(self, velocity: list[float], brake: float) -> bool:
-        """Reduce the heave, roll and pitch velocities (in place) so that every jack can still
-        stop inside its stroke; return whether any had to be reduced."""
-        stroke, t = self._clamp.half_stroke_m, self._period
-        half = 0.5 * brake * t
-        jacks = self._clamp.kinematics.jack_states(self._pose[2], self._pose[3], self._pose[4])
+    def _brake_jacks(self, velocity: list[float], floor: list[float], ceil: list[float], brake: float) -> bool:
+        """Reduce the heave, roll and pitch end velocities (in place) so that every jack can
+        still stop inside its stroke (the law of item 3 on its extension rate); return
+        whether any had to be reduced.
+
+        The correction is the least-norm change of the (z, roll, pitch) velocities that
+        puts the binding jacks on their bound, made only with the DOFs that stay inside
+        their own feasible interval ``[floor, ceil]`` (acceleration and range braking): a
+        DOF that reaches its interval is fixed there and the others take the rest.
+        """
+        stroke, t = self._clamp.half_stroke_m - _JACK_CLEARANCE_M, self._period
+        p, v = self._pose, self._rate
+        jacks = self._clamp.kinematics.jack_states(p[2], p[3], p[4])
         vz, vr, vp = velocity[2], velocity[3], velocity[4]
-        up, down, rates, bind = [], [], [], False
+        up, down, bind = [], [], False
         for e, dz, dr, dp in jacks:
-            room_up, room_down = stroke - e, stroke + e
-            hi = -half + math.sqrt(half * half + 2.0 * brake * (room_up if room_up > 0.0 else 0.0))
-            lo = half - math.sqrt(half * half + 2.0 * brake * (room_down if room_down > 0.0 else 0.0))
+            now = dz * v[2] + dr * v[3] + dp * v[4]
+            hi = _stop_speed(stroke - e, now, brake, t)
+            lo = -_stop_speed(stroke + e, -now, brake, t)
             rate = dz * vz + dr * vr + dp * vp
             bind = bind or rate > hi + 1e-12 or rate < lo - 1e-12
             up.append(hi)
             down.append(lo)
-            rates.append(rate)
         if not bind:
             return False
-        # least-norm correction of (z, roll, pitch) velocity onto the binding jacks (rare path)
+        # (the rare path: numpy is fine here)
         jacobian = np.array([j[1:] for j in jacks])
         up_a, down_a = np.array(up), np.array(down)
-        column = np.array(velocity[2:5])
-        for _ in range(3):  # at most three jacks can bind
+        low, high = np.array(floor[2:5]), np.array(ceil[2:5])
+        column = np.clip(np.array(velocity[2:5]), low, high)
+        free = np.ones(3, dtype=bool)
+        for _ in range(6):
             rates_now = jacobian @ column
             over = (rates_now > up_a + 1e-12) | (rates_now < down_a - 1e-12)
-            if not over.any():
+            if not over.any() or not free.any():
                 break
-            rows = jacobian[over]
-            excess = rows @ column - np.where(rates_now > up_a, up_a, down_a)[over]
-            column -= rows.T @ np.linalg.solve(rows @ rows.T, excess)
+            excess = rates_now[over] - np.where(rates_now > up_a, up_a, down_a)[over]
+            rows = jacobian[np.ix_(over, free)]
+            column[free] -= np.linalg.lstsq(rows, excess, rcond=None)[0]
+            outside = free & ((column < low - 1e-12) | (column > high + 1e-12))
+            column = np.clip(column, low, high)
+            free &= ~outside
         velocity[2:5] = column.tolist()
         return True
 
@@ -212,55 +299,74 @@ class SafetyEnvelope:
         share = self.config.return_fraction if fault else 1.0
         p, v = self._pose, self._rate
         v_new = [0.0] * 6
+        passed = [False] * 6
+        floor, ceil = [0.0] * 6, [0.0] * 6  # the end velocities that are feasible at all
         for i in range(6):
-            accel = share * self._acceleration[i]
-            speed = share * self._velocity[i]
+            accel, speed, bound = self._acceleration[i], self._velocity[i], self._position[i]
             brake = _BRAKING_SHARE * accel  # the sampled stop needs up to 10 % more in its last steps
-            half = 0.5 * brake * t
-            # (conditional expressions, not min/max: the builtins cost ten times more here)
-            if fault:  # toward neutral, to stop there
+            # braking distance to each end of the range, with the full acceleration
+            up = _stop_speed(bound - p[i], v[i], brake, t)
+            down = -_stop_speed(bound + p[i], -v[i], brake, t)
+            hi, lo = v[i] + accel * t, v[i] - accel * t
+            hi = speed if hi > speed else hi
+            lo = -speed if lo < -speed else lo
+            ceil[i] = up if up < hi else hi
+            floor[i] = down if down > lo else lo
+            if not fault:
+                g, r = request[i], request_rate[i]
+                room_up, room_down = bound - g, bound + g
+                if (
+                    -bound <= g <= bound
+                    and _segment_within(p[i], v[i], g, r, accel, speed, t)
+                    and (r <= 0.0 or r * r / (2.0 * brake) + 0.125 * brake * t * t <= room_up)
+                    and (r >= 0.0 or r * r / (2.0 * brake) + 0.125 * brake * t * t <= room_down)
+                ):
+                    passed[i] = True
+                    v_new[i] = r
+                    continue
+                goal = bound if g > bound else -bound if g < -bound else g
+                goal_rate = speed if r > speed else -speed if r < -speed else r
+            else:  # toward neutral, to stop there, at a fraction of the limits
                 goal, goal_rate = 0.0, 0.0
-            else:  # the request, moving at its own feasible speed
-                goal = request[i]
-                goal_rate = (goal - self._last_request[i]) / t
-                goal_rate = speed if goal_rate > speed else -speed if goal_rate < -speed else goal_rate
-            # close the gap no faster than what still stops on the goal (relative to its motion)
-            gap = goal - p[i]
-            closing = gap / t - goal_rate
-            stop = -half + math.sqrt(half * half + 2.0 * brake * (gap if gap > 0.0 else -gap))
+                accel, speed = share * accel, share * speed
+            # approach: the request's own speed plus K e, no faster than stops on the request
+            # (conditional expressions, not min/max: the builtins cost ten times more here)
+            # gap at the end of the period if it moved with the request: e = g - p - (v + r) T / 2;
+            # v_new - r = K (g - p_new) with p_new = p + (v + v_new) T / 2 gives K e / (1 + K T / 2)
+            gap = goal - p[i] - 0.5 * (v[i] + goal_rate) * t
+            b = _BRAKING_SHARE * accel
+            half = 0.5 * b * t
+            stop = -half + math.sqrt(half * half + 2.0 * b * (gap if gap > 0.0 else -gap))
+            closing = _APPROACH_GAIN * gap / (1.0 + 0.5 * _APPROACH_GAIN * t)
             want = goal_rate + (closing if -stop <= closing <= stop else stop if closing > 0.0 else -stop)
-            # acceleration and velocity limits
             hi, lo = v[i] + accel * t, v[i] - accel * t
             want = hi if want > hi else lo if want < lo else want
             want = speed if want > speed else -speed if want < -speed else want
-            # braking distance to each end of the range
-            room_up, room_down = self._position[i] - p[i], self._position[i] + p[i]
-            up = -half + math.sqrt(half * half + 2.0 * brake * (room_up if room_up > 0.0 else 0.0))
-            down = half - math.sqrt(half * half + 2.0 * brake * (room_down if room_down > 0.0 else 0.0))
             v_new[i] = up if want > up else down if want < down else want
-        if finite and not fault:
-            self._last_request = request
-        jacks_braked = self._brake_jacks(v_new, _BRAKING_SHARE * share * self._acceleration[2])
+        column = v_new[2:5]
+        jacks_braked = self._brake_jacks(v_new, floor, ceil, _BRAKING_SHARE * self._acceleration[2])
         target = [0.0] * 6
         for i in range(6):  # the acceleration limit again (best effort on strokes), then the range
-            step = share * self._acceleration[i] * t
+            if passed[i] and (i < 2 or i > 4 or v_new[i] == column[i - 2]):
+                target[i] = request[i]
+                continue
+            passed[i] = False
+            step = self._acceleration[i] * t
             hi, lo, w = v[i] + step, v[i] - step, v_new[i]
             v_new[i] = hi if w > hi else lo if w < lo else w
-            bound, x = self._position[i], p[i] + v_new[i] * t
-            target[i] = bound if x > bound else -bound if x < -bound else x
+            bound, x = self._position[i], p[i] + 0.5 * (v[i] + v_new[i]) * t
+            if x > bound or x < -bound:  # not reachable without a violation: stop on the end
+                x, v_new[i] = (bound if x > 0.0 else -bound), 0.0
+            target[i] = x
         stroke_clamped = not self._clamp.within_strokes(target)
         if stroke_clamped:  # the last resort
-            target = self._clamp.clamp(np.array(target)).applied.tolist()
-        intervened = [True] * 6
-        out_rate = [0.0] * 6
-        for i in range(6):
-            v_new[i] = (target[i] - p[i]) / t
-            r = request[i]
-            if not fault and abs(target[i] - r) <= 1e-9 * (1.0 if -1.0 < r < 1.0 else abs(r)):
-                intervened[i] = False
-                target[i] = request[i]  # untouched requests pass bit for bit
-                out_rate[i] = request_rate[i]
-            else:
-                out_rate[i] = v_new[i]
+            clamped = self._clamp.clamp(np.array(target)).applied.tolist()
+            for i in range(6):
+                if clamped[i] != target[i]:
+                    passed[i] = False
+                    v_new[i] = 2.0 * (clamped[i] - p[i]) / t - v[i]  # consistent with the parabola
+            target = clamped
+        intervened = [not ok for ok in passed]
+        out_rate = v_new
         self._pose, self._rate = target, v_new
         return EnvelopeOutput(np.array(target), np.array(out_rate), np.array(intervened), stroke_clamped or jacks_braked, self._fault)

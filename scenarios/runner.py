@@ -171,7 +171,8 @@ def run_scenario(
     targets, source_end_s, notes = _targets(scenario, period, perception)
     offset = plant.design.geometry.eye if scenario.reference_point == "eye" else np.zeros(3)
     reference_point = ReferencePoint(offset)
-    workspace = reference_point.workspace(plant.limits, plant.design.stroke_limit())
+    # the algorithm plans inside what the envelope lets through
+    workspace = reference_point.workspace(scenario.envelope.limits(plant.limits), scenario.envelope.strokes(plant.design.stroke_limit()))
     if algorithm is None:
         algorithm = scenario.algorithm.build(workspace, period)
     envelope = SafetyEnvelope(scenario.envelope, plant.limits, plant.workspace, period)
