@@ -149,7 +149,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as exc:
         if args.debug:
             raise
-        console.print(f"[yellow]interrupted[/yellow] {exc or ''}; completed steps are kept in the output folder")
+        detail = f": {escape(str(exc))}" if str(exc) else ""
+        console.print(f"[yellow]interrupted[/yellow]{detail}; completed steps are kept in the output folder")
         return 130
     except Exception as exc:  # noqa: BLE001 - the user gets a message, not a traceback
         if args.debug:

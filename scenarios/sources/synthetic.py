@@ -1,10 +1,11 @@
-"""Synthetic manoeuvres: step, ramp, sine, chirp, braking, slalom, double lane change.
+"""Synthetic manoeuvres: step, ramp, sine, chirp, braking, slalom, double lane change, random.
 
 Each is a frozen dataclass whose :meth:`motion` gives the eye-point motion sampled every
 ``period_s`` (vehicle frame, ISO 8855, gravity included: ``f_z = +9.81`` on a level road).
 The single-channel sources (step, ramp, sine, chirp) excite one stimulus channel of
 :data:`~cueing.vestibular.CHANNELS` on top of rest; the driving manoeuvres are
-kinematically consistent (lateral acceleration = speed x yaw rate).
+kinematically consistent (lateral acceleration = speed x yaw rate); the random motion
+(seeded) is for robustness tests: it need not be any car's.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from scipy import signal
 from cueing.vestibular import CHANNELS, REST_STIMULUS
 from scenarios.errors import InputError
 from scenarios.sources.motion import VehicleMotion, from_stimulus
+from scenarios.sources.validation import MAX_ACCELERATION, MAX_ANGULAR_VELOCITY
 
 
 def _check(owner: object, positive: tuple[str, ...] = (), finite: tuple[str, ...] = ()) -> None:
@@ -299,6 +301,62 @@ class DoubleLaneChange:
         return _lateral_manoeuvre(f"double lane change {self.speed_mps} m/s", t, self.speed_mps, lateral)
 
 
+@dataclass(frozen=True)
+class RandomMotion:
+    """Band-limited random motion on all six channels, with jumps (a robustness stimulus).
+
+    Each channel is Gaussian noise low-passed at ``bandwidth_hz`` (2nd-order Butterworth,
+    zero phase) plus ``jumps`` steps of random height at random times, scaled so that its
+    largest deviation from rest is exactly its amplitude.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the ``numpy.random.Generator`` [-].
+    force_amplitude : float
+        Peak specific-force deviation from rest on f_x, f_y, f_z [m/s^2], at most 10 g.
+    angular_amplitude : float
+        Peak angular velocity on w_x, w_y, w_z [rad/s], at most 10 rad/s.
+    bandwidth_hz : float
+        Cut-off of the noise [Hz], below the Nyquist frequency.
+    jumps : int
+        Number of steps added per channel [-] (0: smooth noise only).
+    duration_s, period_s : float
+        Run length and sampling period [s].
+    """
+
+    seed: int = 0
+    force_amplitude: float = 3.0
+    angular_amplitude: float = 0.3
+    bandwidth_hz: float = 1.0
+    jumps: int = 0
+    duration_s: float = 20.0
+    period_s: float = 0.01
+
+    def __post_init__(self) -> None:
+        _check(self, positive=("force_amplitude", "angular_amplitude", "bandwidth_hz", "duration_s", "period_s"))
+        if self.force_amplitude > MAX_ACCELERATION or self.angular_amplitude > MAX_ANGULAR_VELOCITY:
+            raise InputError(f"RandomMotion amplitudes must be at most {MAX_ACCELERATION} m/s^2 and {MAX_ANGULAR_VELOCITY} rad/s")
+        if self.bandwidth_hz >= 0.5 / self.period_s:
+            raise InputError(f"RandomMotion.bandwidth_hz ({self.bandwidth_hz}) must be below the Nyquist frequency {0.5 / self.period_s} Hz")
+        if self.jumps < 0:
+            raise InputError(f"RandomMotion.jumps must be >= 0, got {self.jumps!r}")
+
+    def motion(self) -> VehicleMotion:
+        t = _grid(self.duration_s, self.period_s)
+        rng = np.random.default_rng(self.seed)
+        sos = signal.butter(2, self.bandwidth_hz, fs=1.0 / self.period_s, output="sos")
+        deviation = signal.sosfiltfilt(sos, rng.standard_normal((len(t), 6)), axis=0)
+        for channel in range(6):
+            for at, height in zip(rng.uniform(0.0, t[-1], self.jumps), rng.uniform(-1.0, 1.0, self.jumps) * deviation[:, channel].std() * 4):
+                deviation[t >= at, channel] += height
+        deviation -= deviation[0]  # start at rest
+        peak = np.abs(deviation).max(axis=0)
+        amplitude = np.array([self.force_amplitude] * 3 + [self.angular_amplitude] * 3)
+        deviation *= np.divide(amplitude, peak, out=np.zeros(6), where=peak > 0)
+        return from_stimulus(t, REST_STIMULUS + deviation, f"random motion (seed {self.seed})")
+
+
 SYNTHETIC: dict[str, type] = {
     "step": Step,
     "ramp": Ramp,
@@ -307,5 +365,6 @@ SYNTHETIC: dict[str, type] = {
     "braking": Braking,
     "slalom": Slalom,
     "double_lane_change": DoubleLaneChange,
+    "random": RandomMotion,
 }
 """Synthetic sources by the name used in scenario files."""

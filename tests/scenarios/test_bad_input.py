@@ -4,12 +4,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from scenarios.errors import InputError
 from scenarios.runner import run_scenario
-from scenarios.scenario import Scenario, load_scenario
+from scenarios.scenario import Scenario
 from scenarios.sources.formats import GENERIC, Channel, ColumnMap, read_lap
 from scenarios.sources.synthetic import Step
 
