@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
 
 from platform_model.build import build_model
 from platform_model.config import PlantConfig
@@ -126,6 +127,8 @@ class PlatformPlant:
         self._home = model.key("home").id
         self._qpos = np.array([model.joint(j).qposadr[0] for j in DOF_JOINTS.values()])
         self._dof = np.array([model.joint(j).dofadr[0] for j in DOF_JOINTS.values()])
+        if sorted(self._qpos) != list(range(model.nq)) or sorted(self._dof) != list(range(model.nv)):
+            raise ValueError("rig.xml must have the six DOF joints as its only joints (the pose coordinates)")
         self._actuators = np.array([model.actuator(a).id for a in ACTUATORS])
         self._ctrl_low = model.actuator_ctrlrange[self._actuators, 0].copy()
         self._ctrl_high = model.actuator_ctrlrange[self._actuators, 1].copy()
@@ -147,6 +150,8 @@ class PlatformPlant:
         self._kp = model.actuator_gainprm[self._actuators, 0].copy()
         self._kv = -model.actuator_biasprm[self._actuators, 2]
         self._mass = np.zeros((model.nv, model.nv))
+        self._joint_order = np.argsort(self._qpos)  # qpos = pose[_joint_order]
+        self._compliance = 1.0 / self._kp
         self._reference_data = mujoco.MjData(model)  # the rig at the setpoint (feedforward)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
         self._knots = np.zeros((4, len(ACTUATORS)))
@@ -192,20 +197,21 @@ class PlatformPlant:
         """
         pose = np.asarray(pose, dtype=float)
         target, jacobian = self.kinematics.evaluate(pose) if pose.shape == (6,) else (None, None)
-        if target is not None and self.workspace.contains(pose.tolist(), target[3:].tolist()):
-            report = ClampReport(pose.copy(), pose.copy(), _UNCLAMPED, False)  # nothing to clamp
-        else:
+        clamped = not (target is not None and self.workspace.contains(pose.tolist(), target[3:].tolist()))
+        if clamped:
             report = self.workspace.clamp(pose)  # raises on a non-finite pose
             target, jacobian = self.kinematics.evaluate(report.applied)
+        else:
+            report = ClampReport(pose.copy(), pose.copy(), _UNCLAMPED, False)  # nothing to clamp
         period = self.config.control_period_s
         if pose_rate is None:
             rate = (target - self._last_target) / period
             start_rate = rate
         else:
             pose_rate = np.asarray(pose_rate, dtype=float)
-            if pose_rate.shape != (6,) or not all(math.isfinite(v) for v in pose_rate.tolist()):
+            if pose_rate.shape != (6,) or not math.isfinite(sum(pose_rate.tolist())):  # inf - inf is nan
                 raise ValueError(f"pose rate must be a finite 6-vector, got {pose_rate!r}")
-            if report.clamped:
+            if clamped:
                 pose_rate = np.where(report.position_clamped, 0.0, pose_rate)
             rate = jacobian @ pose_rate
             start_rate = self._last_rate
@@ -213,15 +219,14 @@ class PlatformPlant:
         knots[0], knots[1], knots[2], knots[3] = self._last_target, period * start_rate, target, period * rate
         np.matmul(self._basis, knots, out=self._targets)
         if self.config.feedforward:
-            reference_rate = np.linalg.solve(jacobian, rate)  # the pose rate that was applied
-            self._targets += self._feedforward(report.applied, reference_rate, jacobian, self._slope @ knots, self._curvature @ knots)
+            self._targets += self._feedforward(report.applied, rate, jacobian, self._slope @ knots, self._curvature @ knots)
         np.minimum(np.maximum(self._targets, self._ctrl_low, out=self._targets), self._ctrl_high, out=self._targets)
         self._last_target = target
         self._last_rate = rate
         return report
 
     def _feedforward(
-        self, pose: np.ndarray, pose_rate: np.ndarray, jacobian: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+        self, pose: np.ndarray, actuator_rate: np.ndarray, jacobian: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
     ) -> np.ndarray:
         """Target offsets of the inverse-dynamics feedforward (:class:`PlantConfig`).
 
@@ -230,8 +235,10 @@ class PlatformPlant:
 
         Parameters
         ----------
-        pose, pose_rate : numpy.ndarray
-            The pose setpoint at the end of the period and its rate, (6,) [m, rad; m/s, rad/s].
+        pose : numpy.ndarray
+            The pose setpoint at the end of the period, (6,) [m, rad].
+        actuator_rate : numpy.ndarray
+            The actuator target rates there, (6,) [m/s, rad/s].
         jacobian : numpy.ndarray
             d(actuator lengths)/d(pose) there, (6, 6).
         velocity, acceleration : numpy.ndarray
@@ -241,33 +248,39 @@ class PlatformPlant:
         Returns
         -------
         numpy.ndarray
-            ``(kv v + M_a a + c_a) / kp`` per substep, (substeps, 6) [m, rad], with
-            ``M_a = J^-T M J^-1`` the mass matrix in actuator coordinates and ``c_a`` the
-            Coriolis and centrifugal forces there (gravity is compensated on the moving
-            bodies).
+            ``(kv v + J^-T (M J^-1 a + c)) / kp`` per substep, (substeps, 6) [m, rad]:
+            ``J^-T M J^-1`` is the mass matrix in actuator coordinates and ``c`` the
+            Coriolis and centrifugal forces of the DOF joints (gravity is compensated on the
+            moving bodies).
         """
-        model, ref = self.model, self._reference_data
-        ref.qpos[self._qpos] = pose  # the DOF joints are the pose coordinates
-        ref.qvel[self._dof] = pose_rate
+        # f_a = J^-T (M J^-1 a + c), all in the joints' order (J's columns permuted): one LU
+        # factorisation of J, its solves take all substeps as right-hand sides (LAPACK
+        # directly: numpy.linalg costs ~13 us per 6x6 call)
+        model, ref, order = self.model, self._reference_data, self._joint_order
+        lu, pivots, _ = _getrf(jacobian[:, order])
+        ref.qpos[:] = pose[order]  # the DOF joints are the pose coordinates
+        ref.qvel[:] = _getrs(lu, pivots, actuator_rate)[0]
         mujoco.mj_fwdPosition(model, ref)
         mujoco.mj_fwdVelocity(model, ref)
         mujoco.mj_fullM(model, ref, self._mass)
-        inverse = np.linalg.inv(jacobian)
-        mass = inverse.T @ self._mass[np.ix_(self._dof, self._dof)] @ inverse
-        bias = inverse.T @ (ref.qfrc_bias - ref.qfrc_gravcomp)[self._dof]
-        return (velocity * self._kv + acceleration @ mass.T + bias) / self._kp
+        joint_acceleration, _ = _getrs(lu, pivots, acceleration.T)
+        wrench = self._mass @ joint_acceleration
+        wrench += (ref.qfrc_bias - ref.qfrc_gravcomp)[:, None]
+        force, _ = _getrs(lu, pivots, wrench, trans=1)
+        return (velocity * self._kv + force.T) * self._compliance
 
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""
-        model, data, ctrl = self.model, self.data, self.data.ctrl
+        model, data, ctrl, options = self.model, self.data, self.data.ctrl, self.model.opt
         # sensors are read once per period: skip them in the substeps, compute them at the end
-        model.opt.disableflags |= self._sensor_flag
+        flags = options.disableflags
+        options.disableflags = flags | self._sensor_flag
         try:
             for target in self._targets:
                 ctrl[:] = target  # actuator order = ACTUATORS (checked at construction)
                 mujoco.mj_step(model, data)
         finally:
-            model.opt.disableflags &= ~self._sensor_flag
+            options.disableflags = flags
         self._targets[:] = self._last_target  # hold if no new command arrives
         mujoco.mj_forward(model, data)  # sensors and accelerations of the final state
         return self.state
