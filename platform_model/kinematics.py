@@ -198,6 +198,42 @@ class RigKinematics:
         )
         return positions, jac
 
+    @staticmethod
+    def inverse_jacobian(jacobian: np.ndarray) -> np.ndarray:
+        """Inverse of a Jacobian from :meth:`evaluate`, by its structure.
+
+        Surge, sway and yaw drive their DOFs directly; the jacks depend on (z, roll, pitch)
+        only. The inverse is therefore the identity on the first three and the inverse of the
+        3 x 3 jack block, written out (no LAPACK call: a threaded BLAS costs more than the
+        arithmetic and competes with parallel runs).
+
+        Parameters
+        ----------
+        jacobian : numpy.ndarray
+            (6, 6) matrix J with ``d(actuators) = J d(pose)``.
+
+        Returns
+        -------
+        numpy.ndarray
+            (6, 6) matrix with ``d(pose) = J^-1 d(actuators)``.
+        """
+        (a, b, c), (d, e, f), (g, h, i) = jacobian[3:, 2:5].tolist()
+        cofactor = (e * i - f * h, f * g - d * i, d * h - e * g)
+        det = a * cofactor[0] + b * cofactor[1] + c * cofactor[2]
+        if not abs(det) > 1e-12:
+            raise ValueError("the jack Jacobian is singular")
+        k = 1.0 / det
+        return np.array(
+            [
+                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, k * cofactor[0], k * (c * h - b * i), k * (b * f - c * e)],
+                [0.0, 0.0, 0.0, k * cofactor[1], k * (a * i - c * g), k * (c * d - a * f)],
+                [0.0, 0.0, 0.0, k * cofactor[2], k * (b * g - a * h), k * (a * e - b * d)],
+                [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+            ]
+        )
+
     def jacobian(self, pose: np.ndarray) -> np.ndarray:
         """Derivative of :meth:`actuator_positions` with respect to the pose.
 

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
 
 from platform_model.build import build_model
 from platform_model.config import PlantConfig
@@ -253,20 +252,17 @@ class PlatformPlant:
             Coriolis and centrifugal forces of the DOF joints (gravity is compensated on the
             moving bodies).
         """
-        # f_a = J^-T (M J^-1 a + c), all in the joints' order (J's columns permuted): one LU
-        # factorisation of J, its solves take all substeps as right-hand sides (LAPACK
-        # directly: numpy.linalg costs ~13 us per 6x6 call)
+        # f_a = J^-T (M J^-1 a + c), in the joints' order (the rows of J^-1 permuted)
         model, ref, order = self.model, self._reference_data, self._joint_order
-        lu, pivots, _ = _getrf(jacobian[:, order])
+        inverse = self.kinematics.inverse_jacobian(jacobian)[order]
         ref.qpos[:] = pose[order]  # the DOF joints are the pose coordinates
-        ref.qvel[:] = _getrs(lu, pivots, actuator_rate)[0]
+        ref.qvel[:] = inverse @ actuator_rate
         mujoco.mj_fwdPosition(model, ref)
         mujoco.mj_fwdVelocity(model, ref)
         mujoco.mj_fullM(model, ref, self._mass)
-        joint_acceleration, _ = _getrs(lu, pivots, acceleration.T)
-        wrench = self._mass @ joint_acceleration
+        wrench = self._mass @ (inverse @ acceleration.T)
         wrench += (ref.qfrc_bias - ref.qfrc_gravcomp)[:, None]
-        force, _ = _getrs(lu, pivots, wrench, trans=1)
+        force = inverse.T @ wrench
         return (velocity * self._kv + force.T) * self._compliance
 
     def step(self) -> PlantState:

@@ -39,6 +39,15 @@ def test_jacobian_matches_finite_differences(model):
         np.testing.assert_allclose(kin.jacobian(pose), numeric, atol=1e-7)
 
 
+def test_structured_inverse_jacobian_is_the_inverse(model):
+    kin = RigKinematics.from_model(model)
+    for pose in random_poses(20, seed=5, fraction=1.0):
+        jacobian = kin.jacobian(pose)
+        np.testing.assert_allclose(kin.inverse_jacobian(jacobian), np.linalg.inv(jacobian), atol=1e-12)
+    with pytest.raises(ValueError, match="singular"):
+        kin.inverse_jacobian(np.zeros((6, 6)))
+
+
 def test_stroke_matrix_is_the_small_angle_jack_geometry(model):
     kin = RigKinematics.from_model(model)
     top = kin.geometry.top_anchors
