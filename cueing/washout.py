@@ -21,11 +21,12 @@ clamp is counted in the metrics (it is a false cue).
 
 Default parameters: the structure and the unit damping are those of Reid & Nahon,
 "Flight simulation motion-base drive algorithms" (UTIAS Report 296, 1985). The
-frequencies and channel gains were chosen for this compact platform by a random search
-(60 candidates, log-uniform over wn 0.7-4, wb 0.1-1.5, tilt 0.5-5, rotation 0.3-3 rad/s;
-gains 0.2-1) for the best perceived-force correlation among the tunings that keep the
-default lap, scaled like the MPC's, inside the workspace with no envelope clamp at all.
-Only 2 of the 60 did; the results are in ``docs/comparison.md``.
+frequencies and channel gains were chosen for this compact platform by a seeded random
+search (``python -m tools.washout_search``: 60 candidates from the ranges there) for the
+best perceived-force correlation (the smaller of f_x and f_y) among the tunings that keep
+the default lap, scaled like the MPC's, inside the workspace with no envelope clamp at
+all. 10 of the 60 did; the best is the default (rounded to three digits); the table is in
+``docs/comparison.md``.
 """
 
 from __future__ import annotations
@@ -155,13 +156,13 @@ class WashoutConfig:
         High-pass of the angular rates.
     """
 
-    surge: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(1.7, 1.0, 0.26, 0.85))
-    sway: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(3.2, 1.0, 0.15, 0.66))
+    surge: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(1.4, 1.0, 0.763, 0.55))
+    sway: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(2.39, 1.0, 0.242, 0.433))
     heave: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(4.0, 1.0, 1.0))
-    tilt_pitch: TiltChannel = field(default_factory=lambda: TiltChannel(0.7))
-    tilt_roll: TiltChannel = field(default_factory=lambda: TiltChannel(0.76, angle_limit_deg=14.0))
-    roll: RotationalChannel = field(default_factory=lambda: RotationalChannel(1.0, 1.0, 0.4))
-    pitch: RotationalChannel = field(default_factory=lambda: RotationalChannel(1.9, 1.0, 0.5))
+    tilt_pitch: TiltChannel = field(default_factory=lambda: TiltChannel(1.81))
+    tilt_roll: TiltChannel = field(default_factory=lambda: TiltChannel(4.13, angle_limit_deg=14.0))
+    roll: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.464, 1.0, 0.32))
+    pitch: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.626, 1.0, 0.888))
     yaw: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.5, 1.0))
 
 
@@ -240,12 +241,11 @@ class ClassicalWashout:
             low, low_rate = f.step(force[axis])
             ratio = low / GRAVITY
             limit = math.radians(channel.angle_limit_deg)
-            wanted, wanted_rate = limit * (1.0 if ratio > 0 else -1.0), 0.0
             if abs(ratio) < 1.0 and abs(math.asin(ratio)) < limit:
                 wanted = sign * math.asin(ratio)
                 wanted_rate = sign * low_rate / (GRAVITY * math.sqrt(1.0 - ratio * ratio))
-            elif ratio != 0.0:
-                wanted *= sign
+            else:  # held at the angle limit
+                wanted, wanted_rate = sign * math.copysign(limit, ratio), 0.0
             max_rate = math.radians(channel.rate_limit_deg_s)
             new_rate = wanted_rate + (wanted - self._tilt_angle[k]) / channel.catch_up_s
             new_rate = max(-max_rate, min(max_rate, new_rate))
