@@ -226,14 +226,29 @@ class SafetyEnvelope:
         if self._fault is None:
             self._fault = reason
 
-    def _brake_jacks(self, velocity: list[float], floor: list[float], ceil: list[float], brake: float) -> bool:
+    def _range_speeds(self, i: int) -> tuple[float, float]:
+        """The lowest and highest end velocities of DOF ``i`` that can still stop inside its
+        range, braking at the full share of its acceleration limit (item 3)."""
+        bound, p, v = self._position[i], self._pose[i], self._rate[i]
+        brake = _BRAKING_SHARE * self._acceleration[i]
+        return -_stop_speed(bound + p, -v, brake, self._period), _stop_speed(bound - p, v, brake, self._period)
+
+    def _feasible(self, i: int) -> tuple[float, float]:
+        """The end velocities of DOF ``i`` that are feasible at all: acceleration limit,
+        velocity limit and range braking at once."""
+        down, up = self._range_speeds(i)
+        step, speed, v = self._acceleration[i] * self._period, self._velocity[i], self._rate[i]
+        hi, lo = min(v + step, speed, up), max(v - step, -speed, down)
+        return lo, hi
+
+    def _brake_jacks(self, velocity: list[float], brake: float) -> bool:
         """Reduce the heave, roll and pitch end velocities (in place) so that every jack can
         still stop inside its stroke (the law of item 3 on its extension rate); return
         whether any had to be reduced.
 
         The correction is the least-norm change of the (z, roll, pitch) velocities that
         puts the binding jacks on their bound, made only with the DOFs that stay inside
-        their own feasible interval ``[floor, ceil]`` (acceleration and range braking): a
+        their own feasible interval (:meth:`_feasible`: acceleration and range braking): a
         DOF that reaches its interval is fixed there and the others take the rest.
         """
         stroke, t = self._clamp.half_stroke_m - _JACK_CLEARANCE_M, self._period
@@ -254,7 +269,7 @@ class SafetyEnvelope:
         # (the rare path: numpy is fine here)
         jacobian = np.array([j[1:] for j in jacks])
         up_a, down_a = np.array(up), np.array(down)
-        low, high = np.array(floor[2:5]), np.array(ceil[2:5])
+        low, high = np.array([self._feasible(i) for i in (2, 3, 4)]).T
         column = np.clip(np.array(velocity[2:5]), low, high)
         free = np.ones(3, dtype=bool)
         for _ in range(6):
@@ -300,18 +315,9 @@ class SafetyEnvelope:
         p, v = self._pose, self._rate
         v_new = [0.0] * 6
         passed = [False] * 6
-        floor, ceil = [0.0] * 6, [0.0] * 6  # the end velocities that are feasible at all
         for i in range(6):
             accel, speed, bound = self._acceleration[i], self._velocity[i], self._position[i]
             brake = _BRAKING_SHARE * accel  # the sampled stop needs up to 10 % more in its last steps
-            # braking distance to each end of the range, with the full acceleration
-            up = _stop_speed(bound - p[i], v[i], brake, t)
-            down = -_stop_speed(bound + p[i], -v[i], brake, t)
-            hi, lo = v[i] + accel * t, v[i] - accel * t
-            hi = speed if hi > speed else hi
-            lo = -speed if lo < -speed else lo
-            ceil[i] = up if up < hi else hi
-            floor[i] = down if down > lo else lo
             if not fault:
                 g, r = request[i], request_rate[i]
                 room_up, room_down = bound - g, bound + g
@@ -329,6 +335,7 @@ class SafetyEnvelope:
             else:  # toward neutral, to stop there, at a fraction of the limits
                 goal, goal_rate = 0.0, 0.0
                 accel, speed = share * accel, share * speed
+            down, up = self._range_speeds(i)
             # approach: the request's own speed plus K e, no faster than stops on the request
             # (conditional expressions, not min/max: the builtins cost ten times more here)
             # gap at the end of the period if it moved with the request: e = g - p - (v + r) T / 2;
@@ -344,7 +351,7 @@ class SafetyEnvelope:
             want = speed if want > speed else -speed if want < -speed else want
             v_new[i] = up if want > up else down if want < down else want
         column = v_new[2:5]
-        jacks_braked = self._brake_jacks(v_new, floor, ceil, _BRAKING_SHARE * self._acceleration[2])
+        jacks_braked = self._brake_jacks(v_new, _BRAKING_SHARE * self._acceleration[2])
         target = [0.0] * 6
         for i in range(6):  # the acceleration limit again (best effort on strokes), then the range
             if passed[i] and (i < 2 or i > 4 or v_new[i] == column[i - 2]):
