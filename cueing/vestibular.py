@@ -23,12 +23,13 @@ Every sampled perception in cuebench (targets, platform, MPC prediction) uses it
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
 from scipy import signal
+
+from cueing.checks import require_positive
 
 GRAVITY = 9.81
 """Standard gravity used throughout cuebench [m/s^2]."""
@@ -39,12 +40,6 @@ CHANNELS: tuple[str, ...] = ("f_x", "f_y", "f_z", "w_x", "w_y", "w_z")
 REST_STIMULUS = np.array([0.0, 0.0, GRAVITY, 0.0, 0.0, 0.0])
 """The stimulus of a head at rest, upright: 1 g up, no rotation."""
 
-
-def _positive(owner: object, *names: str) -> None:
-    for name in names:
-        value = getattr(owner, name)
-        if not (math.isfinite(value) and value > 0.0):
-            raise ValueError(f"{type(owner).__name__}.{name} must be finite and > 0, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -66,9 +61,9 @@ class CanalParameters:
     gain: float | None = None
 
     def __post_init__(self) -> None:
-        _positive(self, "t1_s", "t2_s")
+        require_positive(self, "t1_s", "t2_s")
         if self.gain is not None:
-            _positive(self, "gain")
+            require_positive(self, "gain")
 
     @property
     def k(self) -> float:
@@ -102,7 +97,7 @@ class OtolithParameters:
     t3_s: float = 0.016
 
     def __post_init__(self) -> None:
-        _positive(self, "gain", "t1_s", "t2_s", "t3_s")
+        require_positive(self, "gain", "t1_s", "t2_s", "t3_s")
 
     def transfer_function(self) -> ct.TransferFunction:
         """Continuous transfer function, specific force -> perceived specific force."""

@@ -37,15 +37,9 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
+from cueing.checks import require_positive
 from cueing.interface import CueCommand, CueReference, PlatformFeedback
 from cueing.vestibular import GRAVITY
-
-
-def _positive(owner: object, *names: str) -> None:
-    for name in names:
-        value = getattr(owner, name)
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{type(owner).__name__}.{name} must be finite and > 0, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -70,7 +64,7 @@ class TranslationalChannel:
     gain: float = 1.0
 
     def __post_init__(self) -> None:
-        _positive(self, "natural_frequency_rad_s", "damping", "break_frequency_rad_s", "gain")
+        require_positive(self, "natural_frequency_rad_s", "damping", "break_frequency_rad_s", "gain")
 
     def position_tf(self) -> ct.TransferFunction:
         """Specific force -> platform position."""
@@ -105,7 +99,7 @@ class TiltChannel:
     catch_up_s: float = 0.1
 
     def __post_init__(self) -> None:
-        _positive(self, "natural_frequency_rad_s", "damping", "rate_limit_deg_s", "angle_limit_deg", "catch_up_s")
+        require_positive(self, "natural_frequency_rad_s", "damping", "rate_limit_deg_s", "angle_limit_deg", "catch_up_s")
 
     def lowpass_tf(self) -> ct.TransferFunction:
         """Specific force -> low-passed specific force."""
@@ -132,7 +126,7 @@ class RotationalChannel:
     gain: float = 1.0
 
     def __post_init__(self) -> None:
-        _positive(self, "natural_frequency_rad_s", "damping", "gain")
+        require_positive(self, "natural_frequency_rad_s", "damping", "gain")
 
     def angle_tf(self) -> ct.TransferFunction:
         """Angular rate -> platform angle."""
