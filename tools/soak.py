@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scenarios.runner import run_scenario
+from scenarios.apps.run import run_scenario
 from scenarios.scenario import load_scenario
 from scenarios.sources.lap import LapFile
 

@@ -23,7 +23,7 @@ from tempfile import TemporaryDirectory
 
 import numpy as np
 
-from scenarios.runner import run_scenario
+from scenarios.apps.run import run_scenario
 from scenarios.scenario import load_scenario
 
 RANGES: dict[str, tuple[float, float, bool]] = {

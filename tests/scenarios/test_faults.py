@@ -13,7 +13,7 @@ from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import DaqpActiveSet, QPStatus
 from platform_model.limits import DOF_NAMES, TABLE_1
 from scenarios.envelope import EnvelopeConfig
-from scenarios.runner import run_scenario
+from scenarios.apps.run import run_scenario
 from scenarios.scenario import load_scenario
 
 PERIOD_S = 0.01

@@ -19,7 +19,7 @@ from cueing.mpc.config import MpcConfig, MpcWeights
 from cueing.washout import RotationalChannel, TiltChannel, TranslationalChannel, WashoutConfig
 from platform_model.limits import DOF_NAMES, TABLE_1
 from scenarios.envelope import EnvelopeConfig
-from scenarios.runner import run_scenario
+from scenarios.apps.run import run_scenario
 from scenarios.scenario import MpcSpec, Scenario, WashoutSpec
 from scenarios.sources.synthetic import RandomMotion
 from scenarios.sources.validation import MAX_ACCELERATION, MAX_ANGULAR_VELOCITY

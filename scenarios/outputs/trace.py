@@ -1,7 +1,7 @@
 """The run trace: one row per control step, SI units, written to ``trace.parquet`` as it goes.
 
 Every column is documented in :data:`COLUMNS` (name, unit, meaning); ``docs/trace.md`` is
-generated from it (``python -m scenarios.trace``) and a test keeps them in step. Rows are
+generated from it (``python -m scenarios.outputs.trace``) and a test keeps them in step. Rows are
 written in row groups of ``chunk_rows`` steps, so an interrupted run keeps every step up
 to the last flush, and the runner flushes the rest on its way out.
 """
@@ -159,8 +159,8 @@ def markdown() -> str:
     lines = [
         "# `trace.parquet` columns",
         "",
-        "One row per control step (10 ms), SI units, radians. Generated from `scenarios/trace.py`",
-        "(`python -m scenarios.trace > docs/trace.md`). Channels `f_x, f_y, f_z` are specific force",
+        "One row per control step (10 ms), SI units, radians. Generated from `scenarios/outputs/trace.py`",
+        "(`python -m scenarios.outputs.trace > docs/trace.md`). Channels `f_x, f_y, f_z` are specific force",
         "(`+9.81` on z at rest), `w_x, w_y, w_z` angular velocity; DOFs are `x, y, z, roll, pitch, yaw`.",
         "",
         "| column | unit | meaning |",

@@ -37,13 +37,13 @@ from platform_model.plant import PlantState, PlatformPlant
 from platform_model.reference_point import ReferencePoint
 from platform_model.rig import ACTUATORS, MOVING_BODIES
 from scenarios.envelope import SafetyEnvelope
-from scenarios.metrics import RunMetrics, metrics_from_trace
-from scenarios.recording import RunRecording
+from scenarios.outputs.metrics import RunMetrics, metrics_from_trace
+from scenarios.outputs.recording import RunRecording
 from scenarios.scenario import Scenario
 from scenarios.sources.lap import LapFile
 from scenarios.sources.validation import check_motion
 from scenarios.targets import TargetMotion
-from scenarios.trace import COLUMNS, TraceWriter, group
+from scenarios.outputs.trace import COLUMNS, TraceWriter, group
 
 _VEHICLE = group("vehicle_", CHANNELS)
 _TARGET = group("target_", CHANNELS)

@@ -9,10 +9,10 @@ from rerun.chunk import RrdReader
 
 from cueing.vestibular import CHANNELS
 from platform_model.limits import DOF_NAMES
-from scenarios.metrics import is_finite
-from scenarios.runner import run_scenario
+from scenarios.outputs.metrics import is_finite
+from scenarios.apps.run import run_scenario
 from scenarios.scenario import library, load_scenario
-from scenarios.trace import COLUMNS
+from scenarios.outputs.trace import COLUMNS
 
 # Tracking bounds on the default lap with the default tuning (tilt-rate limit on): Pearson
 # correlation of perceived longitudinal and lateral specific force, platform vs target.

@@ -8,8 +8,8 @@ import pyarrow.parquet as pq
 import pytest
 from rerun.chunk import RrdReader
 
-from scenarios import cli
-from scenarios.runner import run_scenario
+from scenarios.apps import cli
+from scenarios.apps.run import run_scenario
 from scenarios.scenario import MpcSpec, load_scenario
 
 STOP_AT = 250

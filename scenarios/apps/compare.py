@@ -3,7 +3,7 @@
 ``cuebench compare [SCENARIO] [--algorithms mpc,washout] [--variant NAME:KEY=VALUE,...]``
 runs each algorithm, and each variant (an MPC run with overrides, or ``NAME:FILE.toml``),
 into ``DIR/<name>/`` as a normal run, then writes ``DIR/report.md`` with its figures
-(:mod:`scenarios.report`) and ``DIR/compare.rrd``, one recording with all runs together.
+(:mod:`scenarios.outputs.report`) and ``DIR/compare.rrd``, one recording with all runs together.
 Without a variant, the MPC also runs with a tuning that uses less tilt (``mpc-less-tilt``),
 as the paper's Fig. 7 does. The paper raised the weights on angular velocity; in this
 formulation the tilt rate is already held below 2.85 deg/s by a constraint, so rate
@@ -26,10 +26,10 @@ import rerun.blueprint as rrb
 from cueing.vestibular import CHANNELS
 from scenarios.config_io import apply_overrides, load_toml
 from scenarios.errors import InputError
-from scenarios.report import write_report
-from scenarios.runner import RunResult, run_scenario
+from scenarios.outputs.report import write_report
+from scenarios.apps.run import RunResult, run_scenario
 from scenarios.scenario import ALGORITHMS, Scenario, library, scenario_from_dict
-from scenarios.trace import read_column
+from scenarios.outputs.trace import read_column
 
 LESS_TILT: tuple[str, ...] = ("algorithm.mpc.weights.position=[0.05, 0.06, 10.0, 60.0, 96.0, 2.0]",)
 """Overrides of the built-in Fig. 7 variant: roll and pitch angle weights four times heavier."""

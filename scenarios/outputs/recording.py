@@ -29,7 +29,7 @@ import rerun.blueprint as rrb
 from cueing.vestibular import CHANNELS
 from platform_model.limits import DOF_NAMES, WorkspaceLimits
 from platform_model.rig import ACTUATORS, JACKS, MOVING_BODIES
-from scenarios.trace import COLUMN_INDEX
+from scenarios.outputs.trace import COLUMN_INDEX
 
 _ANGULAR = {"roll", "pitch", "yaw"}
 
@@ -142,7 +142,7 @@ class RunRecording:
         Parameters
         ----------
         rows : numpy.ndarray
-            Trace rows, (n, columns), see :mod:`scenarios.trace`.
+            Trace rows, (n, columns), see :mod:`scenarios.outputs.trace`.
         body_frames : numpy.ndarray
             Poses of :data:`~platform_model.rig.MOVING_BODIES`, (n, bodies, 7): position and
             quaternion (w, x, y, z), ground frame.

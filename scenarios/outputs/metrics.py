@@ -27,7 +27,7 @@ from scipy import signal
 
 from cueing.vestibular import CHANNELS
 from platform_model.limits import DOF_NAMES, WorkspaceLimits
-from scenarios.trace import COLUMN_INDEX, read_column
+from scenarios.outputs.trace import COLUMN_INDEX, read_column
 
 VIOLATION_TOLERANCE = 0.005
 """Relative excess over a Table 1 limit that counts as a violation (servo compliance) [-]."""
@@ -150,7 +150,7 @@ def compute_metrics(
     Parameters
     ----------
     column : callable
-        ``column(name)`` returns one trace column (see :mod:`scenarios.trace`) as an array;
+        ``column(name)`` returns one trace column (see :mod:`scenarios.outputs.trace`) as an array;
         columns are asked for one or two at a time, so a long run's trace can be read from
         its file without holding it all in memory.
     limits : WorkspaceLimits

@@ -38,7 +38,7 @@ from cueing.interface import CueReference, PlatformFeedback
 from cueing.mpc.config import MpcConfig
 from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import BACKENDS, QPStatus, available_backends
-from scenarios.runner import run_scenario
+from scenarios.apps.run import run_scenario
 from scenarios.scenario import MpcSpec, load_scenario
 
 

@@ -16,7 +16,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from scenarios.errors import CuebenchError
-from scenarios.runner import RunResult, run_scenario
+from scenarios.apps.run import RunResult, run_scenario
 from scenarios.scenario import library, load_scenario
 
 console = Console(stderr=True)
@@ -86,7 +86,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from scenarios.compare import compare
+    from scenarios.apps.compare import compare
 
     report = compare(args.scenario, args.algorithms.split(","), args.variant, args.set, Path(args.out), args.lap, args.format, run=run_with_progress)
     Console().print(summary_table(report.results))
@@ -95,7 +95,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from scenarios.bench import main as bench_main
+    from scenarios.apps.bench import main as bench_main
 
     return bench_main(args)
 

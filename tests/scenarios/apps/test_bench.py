@@ -8,8 +8,8 @@ from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import BACKENDS
 from platform_model.plant import PlatformPlant
 from platform_model.reference_point import ReferencePoint
-from scenarios.bench import _recorded_qps, backends_on_identical_qps, dump_qps
-from scenarios.runner import run_scenario
+from scenarios.apps.bench import _recorded_qps, backends_on_identical_qps, dump_qps
+from scenarios.apps.run import run_scenario
 from scenarios.scenario import load_scenario
 
 

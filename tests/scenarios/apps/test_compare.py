@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from scenarios.compare import compare
-from scenarios.report import metrics_rows
+from scenarios.apps.compare import compare
+from scenarios.outputs.report import metrics_rows
 
 
 @pytest.fixture(scope="module")

@@ -24,8 +24,8 @@ from scipy import signal  # noqa: E402
 
 from cueing.vestibular import CHANNELS, GRAVITY, REST_STIMULUS, perceive  # noqa: E402
 from platform_model.limits import DOF_NAMES  # noqa: E402
-from scenarios.runner import RunResult  # noqa: E402
-from scenarios.trace import read_column  # noqa: E402
+from scenarios.apps.run import RunResult  # noqa: E402
+from scenarios.outputs.trace import read_column  # noqa: E402
 
 
 def _col(result: RunResult, name: str) -> np.ndarray:

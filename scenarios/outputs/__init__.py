@@ -1,0 +1,1 @@
+"""What a run writes: the trace, the rerun recording, the metrics and the report."""
