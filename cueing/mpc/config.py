@@ -69,11 +69,9 @@ class MpcConfig:
     move_spacing : {"consecutive", "geometric"}
         Where the moves sit: the first Nc steps (Wang's form as printed) or spread
         geometrically over the horizon (move blocking; the input is held between moves),
-        which lets a short control horizon plan braking late in a long prediction.
-    constrained_steps : int
-        Number of prediction steps, spread geometrically over the horizon, at which the
-        position, velocity and jack-stroke constraints are imposed [-]. The inputs are
-        constrained at every move, which is exact because they are held between moves.
+        which lets a short control horizon plan braking late in a long prediction. The
+        position, velocity and jack-stroke limits are kept at every prediction step and the
+        acceleration limits in every period, whatever the spacing (see :mod:`cueing.mpc.qp`).
     weights : MpcWeights
         Cost weights.
     vestibular : VestibularParameters
@@ -97,8 +95,11 @@ class MpcConfig:
         angles) corrects the controller's model state [s]; 0 moves the model onto the
         measurement at every step.
     slack_weight : float
-        Penalty on the one slack (a fraction of the limits, shared by all state rows) that
-        keeps the QP feasible when the state is already beyond a predicted constraint [-].
+        rho, the exact L1 penalty (and the weight of a small quadratic term) on each of the
+        four non-negative slacks (upper and lower side of the pose rows and of the velocity
+        rows, fractions of their limits) that keep the QP feasible from every measured state
+        (see :mod:`cueing.mpc.qp`) [-]. Above the rows' multipliers the slacks are zero
+        whenever the limits can be kept.
     time_budget_s : float or None
         If set, a solve slower than this counts as failed (real-time studies). Off by
         default because it makes results depend on the machine.
@@ -108,7 +109,6 @@ class MpcConfig:
     prediction_horizon: int = 100
     control_moves: int = 10
     move_spacing: Literal["consecutive", "geometric"] = "geometric"
-    constrained_steps: int = 12
     weights: MpcWeights = field(default_factory=MpcWeights)
     vestibular: VestibularParameters = field(default_factory=VestibularParameters)
     limit_margin: float = 0.95
@@ -128,8 +128,6 @@ class MpcConfig:
             raise ValueError("MpcConfig.control_moves must be in [1, prediction_horizon)")
         if self.move_spacing not in ("consecutive", "geometric"):
             raise ValueError("MpcConfig.move_spacing must be 'consecutive' or 'geometric'")
-        if not 1 <= self.constrained_steps <= self.prediction_horizon:
-            raise ValueError("MpcConfig.constrained_steps must be in [1, prediction_horizon]")
         if not 0.0 < self.limit_margin <= 1.0:
             raise ValueError("MpcConfig.limit_margin must be in (0, 1]")
         if self.tilt_rate_limit_deg_s is not None and not self.tilt_rate_limit_deg_s > 0:

@@ -45,7 +45,7 @@ import numpy as np
 
 from cueing.interface import CueCommand, CueReference, PlatformFeedback, StepStatus
 from cueing.mpc.config import MpcConfig
-from cueing.mpc.prediction import build_prediction, constrained_steps, move_steps
+from cueing.mpc.prediction import build_prediction, move_steps
 from cueing.mpc.qp import CondensedQP, QPBounds
 from cueing.mpc.solvers import PiqpDense, QPSolution, QPSolver, QPStatus
 from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES, build_perception_model
@@ -119,7 +119,6 @@ class MpcCueing:
             self.prediction,
             config.weights,
             self.bounds,
-            constrained_steps(config.prediction_horizon, config.constrained_steps),
             config.slack_weight,
             config.control_period_s,
         )
@@ -147,11 +146,10 @@ class MpcCueing:
         augment = np.block([[self._back_state, self._back_input], [model.c, model.d]])  # x_aug = M z
         to_f = qp.gain_state @ augment
         to_f[:, nx:] += qp.gain_input
-        to_offset = qp.state_free @ augment
-        move_offset = np.hstack([np.zeros((qp.move_offset.shape[0], nx)), qp.move_offset])
+        to_offset = qp.offset_state @ augment
+        to_offset[:, nx:] += qp.offset_input
         self._augment = augment
-        self._vectors = np.vstack([to_f, to_offset, move_offset])  # -> [f; row offsets]
-        self._row_limit = qp.row_limit
+        self._vectors = np.vstack([to_f, to_offset])  # -> [f; row offsets]
         pose_rows = np.r_[np.arange(POSITIONS.start, POSITIONS.stop), np.arange(ANGLES.start, ANGLES.stop)]
         first = np.vstack([pred.free[0][pose_rows], pred.free[0][VELOCITIES]]) @ augment  # y(k+1) rows
         command_z = np.zeros((18, nx + 6))  # pose (6), pose rate (6), u(k) (6)
@@ -166,6 +164,7 @@ class MpcCueing:
         self._command_z, self._command_m = command_z, command_m
         self._propagate = np.hstack([model.a, model.b])  # x(k+1) = [A B] [x; u(k)]
         self._f = np.zeros(qp.n)
+        self._f[nd:] = qp.slack_cost
         self._lower = np.zeros(qp.rows.shape[0])
         self._upper = np.zeros(qp.rows.shape[0])
 
@@ -306,8 +305,8 @@ class MpcCueing:
         else:
             np.subtract(w[:nd], self.qp.gain_preview @ reference.ravel(), out=self._f[:nd])
         offset = w[nd:]
-        np.subtract(-self._row_limit, offset, out=self._lower)
-        np.subtract(self._row_limit, offset, out=self._upper)
+        np.subtract(self.qp.lower_limit, offset, out=self._lower)
+        np.subtract(self.qp.upper_limit, offset, out=self._upper)
         return self._f, self._lower, self._upper
 
     def _from_plan(self, age: int) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:

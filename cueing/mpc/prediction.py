@@ -51,15 +51,6 @@ def move_steps(horizon: int, moves: int, spacing: str) -> np.ndarray:
     return _spread(0, horizon - 1, moves)
 
 
-def constrained_steps(horizon: int, count: int) -> np.ndarray:
-    """Prediction steps (1-based, ``y(k+j)``) where the state constraints are imposed.
-
-    Every step at the start of the horizon, then spacing growing geometrically, and
-    always the last step.
-    """
-    return _spread(1, horizon, count)
-
-
 def _spread(first: int, last: int, count: int) -> np.ndarray:
     """``count`` strictly increasing integers from ``first`` to ``last``, geometric spacing."""
     if count >= last - first + 1:

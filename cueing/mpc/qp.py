@@ -1,27 +1,44 @@
 """The condensed QP of the MPC: constant matrices built once, vectors updated per step.
 
-Decision vector ``z = [dU; s]``: the ``Nc * nu`` input moves, then one slack ``s`` shared
-by all state rows. Cost (1) of the paper, with the tracking and input terms averaged over
-the horizon::
+Decision vector ``z = [dU; s]``: the ``Nc * nu`` input moves, then four non-negative slacks
+``s = (s_pose_up, s_pose_low, s_velocity_up, s_velocity_low)``, one per side of each group of
+state rows. Cost (1) of the paper, with the tracking and input terms averaged over the
+horizon, and an exact L1 penalty on the slacks (plus a small quadratic term that keeps ``H``
+positive definite)::
 
     J = 1/Np sum_j |y(k+j) - r(k+j)|^2_Q + 1/Np sum_j |u(k+j)|^2_Lambda
-        + sum_i |du_i|^2_Gamma + rho |s|^2
+        + sum_i |du_i|^2_Gamma + rho sum(s + s^2)
       = 1/2 z' H z + f' z + const
 
-Constraints (``lower <= A z <= upper`` and simple bounds on ``z``), all in the
-coordinates of the motion reference point (see :class:`platform_model.limits.ReferenceWorkspace`):
+The inputs are held between the moves ``m_0 = 0 < m_1 < ... < m_{Nc-1}``, so the plan is made
+of segments ``[m_i, m_{i+1})`` (the last ends at ``Np``) with a constant translational
+acceleration and constant roll, pitch, yaw rates; the command the plant follows is exactly
+that piecewise-quadratic path (see :mod:`cueing.mpc.controller`). The constraints
+(``lower <= A z <= upper`` and simple bounds on ``z``), in the coordinates of the motion
+reference point (see :class:`platform_model.limits.ReferenceWorkspace`) and in fractions of
+their limits, say precisely this:
 
-- quantities ``q`` at the constrained steps ``j``: the pose rows (DOF positions, jack
-  strokes) and the translational velocities, each divided by its limit so that all read
-  as fractions of their limit: ``-1 <= T y(k+j) / q_max - s <= 1``. The slack shifts the
-  window of every row by the same fraction; its penalty is large, so it is (close to) zero
-  whenever the constraints can be met, and the QP is always feasible. One shared slack
-  rather than one per quantity keeps the QP small (the dense interior-point backend's cost
-  grows with the square of the variables), and the scaling helps its conditioning;
-- at every move (exact: inputs are held between moves) the acceleration rows (the DOF
-  accelerations, from the translational inputs and the angular acceleration ``du/Ts``) and
-  the roll, pitch, yaw rates;
-- simple bounds on the rotational moves: ``|du| <= alpha_max * Ts``.
+- **state rows, at every prediction step** ``j = 1 .. Np``: each pose row (DOF positions and
+  jack strokes) and each translational velocity lies within its limit, widened by its group's
+  slack on that side: ``-1 - s_low <= q(k+j) / q_max <= 1 + s_up``. Velocities and angles are
+  linear in time within a segment, so they are checked at the segment ends. The pose rows with
+  a translational part are quadratic within a segment; for a segment longer than one step they
+  are also checked at the middle control point of the segment's quadratic Bezier form,
+  ``q(m) + q'(m) T / 2`` (``T`` the segment's duration); the curve lies in the convex hull of its
+  control points, so checking its three control points bounds it over the whole segment
+  (conservatively where the segment turns back). Every row is one-sided: the upper side carries
+  ``-s_up``, the lower one ``+s_low``;
+- **feasibility**: for every measured state and every previous input whose rates are within the
+  rate limits (which every command of the controller is), the QP is feasible: the moves that
+  set the acceleration to zero in the first period and keep it there satisfy every input row and
+  simple bound, and large enough slacks then satisfy every state row. With ``rho`` above the
+  rows' multipliers the penalty is exact: the slacks are zero whenever the limits can be kept;
+- **acceleration rows, in every period** (exact: the accelerations are constant within a period):
+  the acceleration rows over ``(a, alpha)`` (the DOF accelerations) with ``alpha = du / Ts`` in a
+  move's period and ``alpha = 0`` in the held periods after it, and the roll, pitch, yaw rates
+  at every move (they are constant between moves);
+- **simple bounds**: on the rotational moves, ``|du| <= alpha_max * Ts`` (the angular
+  acceleration in a move's period; it is zero in the held periods), and ``s >= 0``.
 """
 
 from __future__ import annotations
@@ -33,6 +50,9 @@ import numpy as np
 from cueing.mpc.config import MpcWeights
 from cueing.mpc.prediction import Prediction
 from cueing.perception_model import ANGLES, PERCEIVED, POSITIONS, VELOCITIES
+
+N_SLACKS = 4
+"""Slacks: upper and lower side of the pose rows, then of the velocity rows."""
 
 
 @dataclass(frozen=True)
@@ -66,18 +86,14 @@ class QPBounds:
     move_limit: np.ndarray
 
 
-def _quantity_selector(ny: int, pose_rows: np.ndarray) -> np.ndarray:
-    """T: outputs -> constrained quantities (pose rows, then translational velocities)."""
-    pose_of_output = np.zeros((6, ny))
-    pose_of_output[0:3, POSITIONS] = np.eye(3)
-    pose_of_output[3:6, ANGLES] = np.eye(3)
-    velocity_of_output = np.zeros((3, ny))
-    velocity_of_output[:, VELOCITIES] = np.eye(3)
-    return np.vstack([pose_rows @ pose_of_output, velocity_of_output])
+def _output_selector(ny: int, index: slice) -> np.ndarray:
+    select = np.zeros((3, ny))
+    select[:, index] = np.eye(3)
+    return select
 
 
 class CondensedQP:
-    """Matrices and per-step vectors of the MPC's QP.
+    """Matrices and per-step vectors of the MPC's QP (see the module docstring for what it bounds).
 
     Parameters
     ----------
@@ -87,26 +103,25 @@ class CondensedQP:
         Cost weights.
     bounds : QPBounds
         Limits to enforce.
-    steps : numpy.ndarray
-        Constrained prediction steps (1-based).
     slack_weight : float
-        rho, penalty on the slack (a fraction of the limits).
+        rho, the exact (L1) penalty on each slack (a fraction of the limits) [-].
     period_s : float
         Control period (turns moves into angular accelerations) [s].
+
+    Attributes
+    ----------
+    check_steps : numpy.ndarray
+        The segment ends, the prediction steps (1-based) where the state rows are checked.
+    bezier_moves : numpy.ndarray
+        The moves starting a segment longer than one step, where the middle control point of
+        the pose rows with a translational part is checked too.
     """
 
     def __init__(
-        self,
-        prediction: Prediction,
-        weights: MpcWeights,
-        bounds: QPBounds,
-        steps: np.ndarray,
-        slack_weight: float,
-        period_s: float,
+        self, prediction: Prediction, weights: MpcWeights, bounds: QPBounds, slack_weight: float, period_s: float
     ) -> None:
         self.prediction = prediction
         self.bounds = bounds
-        self.steps = np.asarray(steps)
         np_, ny, n_aug = prediction.free.shape
         nu = prediction.inputs.shape[1]
         nd = prediction.n_decisions
@@ -121,16 +136,12 @@ class CondensedQP:
         inputs = prediction.inputs.reshape(np_ * nu, nd)
         weighted_phi = q_bar[:, None] * phi  # Q_bar Phi
         hessian_moves = 2.0 * (phi.T @ weighted_phi + inputs.T @ (lam_bar[:, None] * inputs) + np.diag(gam))
-
-        selector = _quantity_selector(ny, bounds.pose_rows)
-        quantity_limit = np.concatenate([bounds.pose_limit, bounds.velocity_limit])
-        selector = selector / quantity_limit[:, None]  # rows in fractions of their limit
-        self.n_quantities = selector.shape[0]
         self.n_moves = nd
-        self.n = nd + 1
+        self.n = nd + N_SLACKS
         self.hessian = np.zeros((self.n, self.n))
         self.hessian[:nd, :nd] = 0.5 * (hessian_moves + hessian_moves.T)
-        self.hessian[nd, nd] = 2.0 * slack_weight
+        self.hessian[nd:, nd:] = 2.0 * slack_weight * np.eye(N_SLACKS)
+        self.slack_cost = np.full(N_SLACKS, float(slack_weight))  # the L1 part, the constant tail of f
 
         # linear term f = G_x x_a + G_u u_prev - G_r r
         self.gain_state = 2.0 * weighted_phi.T @ free
@@ -140,39 +151,78 @@ class CondensedQP:
         self.gain_preview = 2.0 * weighted_phi[perceived_rows.ravel()].T  # (nd, Np*6)
         self.gain_reference = self.gain_preview @ np.tile(np.eye(PERCEIVED.stop), (np_, 1))  # held reference
 
-        # quantity rows at the constrained steps, with the shared slack
-        sel_forced = np.einsum("qy,jyd->jqd", selector, prediction.forced[self.steps - 1])
-        sel_free = np.einsum("qy,jya->jqa", selector, prediction.free[self.steps - 1])
-        n_steps = len(self.steps)
-        state_rows = np.zeros((n_steps * self.n_quantities, self.n))
-        state_rows[:, :nd] = sel_forced.reshape(-1, nd)
-        state_rows[:, nd] = -1.0
-        self.state_free = sel_free.reshape(-1, n_aug)
-        self.state_limit = np.ones(n_steps * self.n_quantities)
+        # state quantities q = (forced) dU + (free) x_a + (input) u_prev, each in fractions of its limit
+        pose_of_output = np.vstack([_output_selector(ny, POSITIONS), _output_selector(ny, ANGLES)])
+        rate_of_output = np.vstack([_output_selector(ny, VELOCITIES), np.zeros((3, ny))])  # + the rate inputs
+        pose_rows = bounds.pose_rows / bounds.pose_limit[:, None]
+        velocity_rows = _output_selector(ny, VELOCITIES) / bounds.velocity_limit[:, None]
+        ends = np.append(moves[1:], np_)
+        self.check_steps = ends
+        self.bezier_moves = moves[ends - moves > 1]
+        curved = np.flatnonzero(np.any(bounds.pose_rows[:, :3] != 0.0, axis=1))  # rows with a translational part
+        forced, offset_free, offset_input = [], [], []
+        groups = []  # 0: pose, 1: velocity
+        for j in ends:
+            for rows, group in ((pose_rows @ pose_of_output, 0), (velocity_rows, 1)):
+                forced.append(rows @ prediction.forced[j - 1])
+                offset_free.append(rows @ prediction.free[j - 1])
+                offset_input.append(np.zeros((rows.shape[0], nu)))
+                groups.append(np.full(rows.shape[0], group))
+        seg_length = dict(zip(moves, np.diff(np.append(moves, np_))))
+        for m in self.bezier_moves:
+            half = 0.5 * seg_length[m] * period_s
+            rows = pose_rows[curved]
+            at_start = rows @ (pose_of_output + half * rate_of_output)  # q(m) + T/2 q'(m), outputs part
+            rate_rows = half * rows[:, 3:]  # the Euler-rate part of q'(m): the input u(k+m)
+            forced_m = prediction.forced[m - 1] if m > 0 else np.zeros((ny, nd))  # y(k) is the measured output
+            free_m = prediction.free[m - 1] if m > 0 else prediction.c_aug
+            forced.append(at_start @ forced_m + rate_rows @ prediction.inputs[m][3:])
+            offset_free.append(at_start @ free_m)
+            offset_input.append(np.hstack([np.zeros((len(curved), 3)), rate_rows]))
+            groups.append(np.zeros(len(curved), dtype=int))
+        forced = np.vstack(forced)
+        groups = np.concatenate(groups)
+        n_q = forced.shape[0]
+        self.n_state_quantities = n_q
+        # one-sided rows: upper sides (q - s_up <= 1), then lower sides (q + s_low >= -1)
+        state_rows = np.zeros((2 * n_q, self.n))
+        state_rows[:n_q, :nd] = forced
+        state_rows[n_q:, :nd] = forced
+        state_rows[np.arange(n_q), nd + 2 * groups] = -1.0
+        state_rows[n_q + np.arange(n_q), nd + 2 * groups + 1] = 1.0
+        quantity_free = np.vstack(offset_free)
+        quantity_input = np.vstack(offset_input)
 
-        # input rows at the moves: acceleration rows over (a, du_rot / Ts), then the rates
+        # input rows: acceleration rows in every period (over a and du_rot / Ts in a move's period,
+        # over a alone in the held periods after it), then the rates at every move
         acc_a, acc_alpha = bounds.acceleration_rows[:, :3], bounds.acceleration_rows[:, 3:]
-        blocks, limits = [], []
+        n_acc = acc_a.shape[0]
+        blocks, limits, offsets = [], [], []
         for i, m in enumerate(moves):
             at_move = prediction.inputs[m]  # u(k+m) = u_prev + at_move @ dU
             rot_move = np.zeros((3, nd))
             rot_move[:, i * nu + 3 : i * nu + 6] = np.eye(3)
-            blocks.append(acc_a @ at_move[:3] + (acc_alpha / period_s) @ rot_move)
-            blocks.append(at_move[3:])
+            blocks += [acc_a @ at_move[:3] + (acc_alpha / period_s) @ rot_move, at_move[3:]]
             limits += [bounds.acceleration_limit, bounds.rate_limit]
-        move_rows = np.zeros((sum(b.shape[0] for b in blocks), self.n))
-        move_rows[:, :nd] = np.vstack(blocks)
-        per_move = np.zeros((acc_a.shape[0] + 3, nu))  # how u_prev enters each move's rows
-        per_move[: acc_a.shape[0], :3] = acc_a
-        per_move[acc_a.shape[0] :, 3:] = np.eye(3)
-        self.move_offset = np.tile(per_move, (len(moves), 1))  # move-row bounds shift by this @ u_prev
-        self._move_limit = np.concatenate(limits)
-        self.row_limit = np.concatenate([self.state_limit, self._move_limit])  # symmetric row bounds
+            offsets += [np.hstack([acc_a, np.zeros((n_acc, 3))]), np.hstack([np.zeros((3, 3)), np.eye(3)])]
+            if seg_length[m] > 1:  # held periods: alpha = 0
+                blocks.append(acc_a @ at_move[:3])
+                limits.append(bounds.acceleration_limit)
+                offsets.append(np.hstack([acc_a, np.zeros((n_acc, 3))]))
+        input_rows = np.zeros((sum(b.shape[0] for b in blocks), self.n))
+        input_rows[:, :nd] = np.vstack(blocks)
+        input_limit = np.concatenate(limits)
 
-        self.n_state_rows = state_rows.shape[0]
-        self.rows = np.vstack([state_rows, move_rows])
-        self.x_upper = np.concatenate([np.tile(bounds.move_limit, len(moves)), [np.inf]])
-        self.x_lower = -self.x_upper
+        self.rows = np.vstack([state_rows, input_rows])
+        # the bounds of every row: limit - offset, offset = offset_state @ x_a + offset_input @ u_prev
+        n_in = input_rows.shape[0]
+        self.offset_state = np.vstack([quantity_free, quantity_free, np.zeros((n_in, n_aug))])
+        self.offset_input = np.vstack([quantity_input, quantity_input, np.vstack(offsets)])
+        ones = np.ones(n_q)
+        self.upper_limit = np.concatenate([ones, np.full(n_q, np.inf), input_limit])
+        self.lower_limit = np.concatenate([np.full(n_q, -np.inf), -ones, -input_limit])
+        self.x_upper = np.concatenate([np.tile(bounds.move_limit, len(moves)), np.full(N_SLACKS, np.inf)])
+        self.x_lower = np.concatenate([-np.tile(bounds.move_limit, len(moves)), np.zeros(N_SLACKS)])
 
     def linear_term(self, x_aug: np.ndarray, u_prev: np.ndarray, reference: np.ndarray) -> np.ndarray:
         """The vector f of this step.
@@ -191,18 +241,16 @@ class CondensedQP:
         numpy.ndarray
             f, (n,).
         """
-        f = np.zeros(self.n)
+        f = np.empty(self.n)
         if reference.ndim == 1:
             ref_term = self.gain_reference @ reference
         else:
             ref_term = self.gain_preview @ reference.ravel()
         f[: self.n_moves] = self.gain_state @ x_aug + self.gain_input @ u_prev - ref_term
+        f[self.n_moves :] = self.slack_cost
         return f
 
     def row_bounds(self, x_aug: np.ndarray, u_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper bounds of the general rows for this step."""
-        free = self.state_free @ x_aug
-        offset = self.move_offset @ u_prev
-        lower = np.concatenate([-self.state_limit - free, -self._move_limit - offset])
-        upper = np.concatenate([self.state_limit - free, self._move_limit - offset])
-        return lower, upper
+        """Lower and upper bounds of the general rows for this step (+-inf on the open side of a one-sided row)."""
+        offset = self.offset_state @ x_aug + self.offset_input @ u_prev
+        return self.lower_limit - offset, self.upper_limit - offset

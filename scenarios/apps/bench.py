@@ -11,8 +11,8 @@ Sections (all on the embedded default lap with the default tuning unless said):
    by every available backend in the same order (each warm-starting as it likes); the
    largest difference between their solutions, and their solve times;
 4. **horizon sweep**: Np in 25, 50, 100, 200, 400 with Nc fixed (the default 10 moves,
-   spread over the horizon) and the state constraints at a fixed 12 steps spread over the
-   horizon, per backend, on the first 30 s of the lap with the plant replaced by the model
+   spread over the horizon; the state rows sit at the segment ends and the segments' Bezier
+   points, so their number follows Nc, not Np), per backend, on the first 30 s of the lap with the plant replaced by the model
    (so only the MPC is timed). The QP's size then does not depend on Np at all: only the
    constant matrices, built once, grow with it.
 
@@ -195,7 +195,7 @@ def horizon_sweep(duration_s: float = 30.0, horizons: tuple[int, ...] = (25, 50,
     for name in available_backends():
         rows = []
         for horizon in horizons:
-            config = replace(MpcConfig(), prediction_horizon=horizon, constrained_steps=min(MpcConfig().constrained_steps, horizon))
+            config = replace(MpcConfig(), prediction_horizon=horizon)
             mpc, _ = _build_mpc(name, config)
             feedback = PlatformFeedback(np.zeros(6), np.zeros(6))
             mpc.reset(feedback)
@@ -245,7 +245,7 @@ def _print(results: dict) -> None:
     for name, row in same["backends"].items():
         s = row["solve"]
         print(f"{name:8s} {s['median_us']:10.1f} {s['p99_us']:9.1f} {s['max_us']:9.1f} {row['failures']:9d} {row['max_abs_difference_first_move']:20.2e} {row['max_abs_difference_all']:13.2e}")
-    print(f"\n4. horizon sweep (Nc = {MpcConfig().control_moves} moves, {MpcConfig().constrained_steps} constrained steps; plant replaced by the model)")
+    print(f"\n4. horizon sweep (Nc = {MpcConfig().control_moves} moves; plant replaced by the model)")
     print(f"{'backend':8s} {'Np':>5s} {'vars':>5s} {'rows':>5s} {'median us':>10s} {'p99 us':>9s}")
     for name, rows in results["horizon_sweep"].items():
         for row in rows:

@@ -8,11 +8,12 @@ from scipy import optimize
 from cueing.interface import CueReference, PlatformFeedback, StepStatus
 from cueing.mpc.config import MpcConfig, MpcWeights
 from cueing.mpc.controller import MpcCueing
-from cueing.mpc.prediction import augment, build_prediction, constrained_steps, move_steps
+from cueing.mpc.prediction import augment, build_prediction, move_steps
 from cueing.mpc.solvers import DaqpActiveSet, PiqpDense
 from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES, build_perception_model
 from cueing.vestibular import GRAVITY, REST_STIMULUS, perceive
 from platform_model.limits import TABLE_1, CoupledLimit, ReferenceWorkspace
+from tools.mpc_audit import plan_excess
 
 STROKES = CoupledLimit(
     names=("front", "rear_left", "rear_right"),
@@ -75,36 +76,36 @@ def test_move_and_constraint_steps():
     np.testing.assert_array_equal(move_steps(100, 5, "consecutive"), np.arange(5))
     geometric = move_steps(100, 12, "geometric")
     assert geometric[0] == 0 and np.all(np.diff(geometric) > 0) and geometric[-1] < 100
-    steps = constrained_steps(100, 25)
-    assert steps[0] == 1 and steps[-1] == 100 and len(steps) == 25 and np.all(np.diff(steps) > 0)
 
 
-def brute_force_cost(mpc, x_aug, u_prev, reference, du):
-    """Cost (1) evaluated by simulating the augmented model step by step."""
-    cfg, pred = mpc.config, mpc.prediction
+def plain_residual(mpc, reference, du):
+    """The weighted residual of cost (1), whose squared norm is the cost, by simulating the plain model.
+
+    Starts at rest (model state zero, no input applied). Uses only the sampled model
+    ``x(k+1) = A x + B u(k)``, ``y(k) = C x(k) + D u(k-1)`` and the weights, none of the
+    prediction or QP matrices.
+    """
+    cfg, model = mpc.config, mpc.model
     w = cfg.weights
     q = np.concatenate([w.perceived, w.position[:3], w.velocity, w.position[3:]])
-    ref = np.zeros(15)
-    ref[:6] = reference
-    cost = 0.0
-    x, u = x_aug.copy(), u_prev.copy()
-    horizon = pred.horizon
+    ref = np.concatenate([reference, np.zeros(9)])
+    horizon = cfg.prediction_horizon
+    moves = list(move_steps(horizon, cfg.control_moves, cfg.move_spacing))
+    x, u = np.zeros(model.n_states), np.zeros(6)
+    parts = []
     for j in range(horizon):
-        step = np.zeros(6)
-        if j in pred.moves:
-            i = list(pred.moves).index(j)
-            step = du[6 * i : 6 * i + 6]
-            cost += np.sum(np.asarray(w.input_rate) * step**2)
-        u = u + step
-        cost += np.sum(np.asarray(w.input) * u**2) / horizon
-        x = pred.a_aug @ x + pred.b_aug @ step
-        y = pred.c_aug @ x
-        cost += np.sum(q * (y - ref) ** 2) / horizon
-    return cost
+        if j in moves:
+            step = du[6 * moves.index(j) : 6 * moves.index(j) + 6]
+            parts.append(np.sqrt(np.asarray(w.input_rate)) * step)
+            u = u + step
+        parts.append(np.sqrt(np.asarray(w.input) / horizon) * u)
+        x = model.a @ x + model.b @ u
+        parts.append(np.sqrt(q / horizon) * (model.c @ x + model.d @ u - ref))
+    return np.concatenate(parts)
 
 
 @pytest.mark.parametrize("backend", [PiqpDense, DaqpActiveSet])
-def test_unconstrained_solution_is_minus_h_inverse_f_and_the_brute_force_optimum(backend):
+def test_unconstrained_solution_is_the_least_squares_optimum_of_the_simulated_cost(backend):
     cfg = MpcConfig(prediction_horizon=30, control_moves=4, preview=False)
     mpc = MpcCueing(cfg, WORKSPACE, backend())
     reference = np.array([0.05, -0.03, 0.0, 0.0, 0.0, 0.0])  # small: no constraint becomes active
@@ -112,45 +113,36 @@ def test_unconstrained_solution_is_minus_h_inverse_f_and_the_brute_force_optimum
     command = mpc.make_step(CueReference(REST_STIMULUS, reference), REST)
     assert command.status == StepStatus.OK
     z = mpc.last_solution.x
-    x_aug = np.zeros(mpc.prediction.a_aug.shape[0])  # at rest, nothing applied yet
-    f = mpc.qp.linear_term(x_aug, np.zeros(6), reference)
-    unconstrained = -np.linalg.solve(mpc.qp.hessian, f)
-    np.testing.assert_allclose(z, unconstrained, atol=1e-7)
-    # brute force: minimise the simulated cost directly
     nd = mpc.qp.n_moves
-    result = optimize.minimize(lambda du: brute_force_cost(mpc, x_aug, np.zeros(6), reference, du), np.zeros(nd), method="BFGS", options={"gtol": 1e-12})
-    np.testing.assert_allclose(z[:6], result.x[:6], atol=1e-5)
-    assert brute_force_cost(mpc, x_aug, np.zeros(6), reference, z[:nd]) == pytest.approx(result.fun, rel=1e-6, abs=1e-12)
+    # the residual is affine in the moves: its matrix column by column, then linear least squares
+    r0 = plain_residual(mpc, reference, np.zeros(nd))
+    columns = np.column_stack([plain_residual(mpc, reference, e) - r0 for e in np.eye(nd)])
+    optimum = np.linalg.lstsq(columns, -r0, rcond=None)[0]
+    np.testing.assert_allclose(z[:nd], optimum, atol=1e-7 * max(1.0, np.abs(optimum).max()))
+    np.testing.assert_allclose(z[nd:], 0.0, atol=1e-9)  # no slack where every limit is kept
+    assert np.abs(optimum[:6]).max() > 1e-3  # the reference does move the platform
 
 
 def check_plan(mpc, reference):
-    """Every predicted trajectory satisfies all constraints; KKT residuals are small."""
+    """The plan keeps every limit at every horizon step and in every period; KKT residuals are small."""
     sol = mpc.last_solution
     qp = mpc.qp
     z = sol.x
-    slack = z[qp.n_moves :]
-    assert np.all(np.abs(slack) < 1e-6)
-    pred = mpc.prediction
+    assert np.all(np.abs(z[qp.n_moves :]) < 1e-6)  # no slack
     x_aug, u_prev, moves = mpc.last_plan()
     np.testing.assert_array_equal(moves, z[: qp.n_moves])
-    y = np.einsum("jya,a->jy", pred.free, x_aug) + np.einsum("jyd,d->jy", pred.forced, moves)
-    b = mpc.bounds
-    pose = np.hstack([y[:, POSITIONS], y[:, ANGLES]])
-    tol = 1e-6
-    assert np.all(np.abs(pose[qp.steps - 1] @ b.pose_rows.T) <= b.pose_limit + tol)
-    assert np.all(np.abs(y[qp.steps - 1][:, VELOCITIES]) <= b.velocity_limit + tol)
-    u = u_prev + np.einsum("jud,d->ju", pred.inputs, moves)
-    assert np.all(np.abs(u[:, 3:]) <= b.rate_limit + tol)
+    excess = plan_excess(mpc)
+    assert max(excess.values()) <= 1e-6, excess
     # KKT: stationarity and complementarity
     f = qp.linear_term(x_aug, u_prev, reference)
     lower, upper = qp.row_bounds(x_aug, u_prev)
     grad = qp.hessian @ z + f + qp.rows.T @ sol.row_multipliers + sol.bound_multipliers
     assert np.linalg.norm(grad, np.inf) < 1e-5 * max(1.0, np.linalg.norm(f, np.inf))
     ax = qp.rows @ z
-    active_up = sol.row_multipliers > 1e-7
-    active_low = sol.row_multipliers < -1e-7
-    assert np.all(np.abs(ax[active_up] - upper[active_up]) < 1e-5)
-    assert np.all(np.abs(ax[active_low] - lower[active_low]) < 1e-5)
+    y_up, y_low = np.maximum(sol.row_multipliers, 0.0), np.maximum(-sol.row_multipliers, 0.0)
+    with np.errstate(invalid="ignore"):  # 0 * inf on the open side of a one-sided row
+        gaps = np.nan_to_num(np.concatenate([y_up * (upper - ax), y_low * (ax - lower)]))
+    assert np.all(np.abs(gaps) < 1e-6)  # complementarity
 
 
 @pytest.mark.parametrize("backend", [PiqpDense, DaqpActiveSet])
@@ -173,9 +165,7 @@ def test_sustained_step_tilts_nose_up_within_limits(backend):
     assert pitch[-1] == pytest.approx(target, rel=0.05)
     assert np.all(pitch <= 1e-9) and np.all(pitch >= target * 1.05)
     assert np.max(np.abs(rates[:, 4])) <= 0.95 * math.radians(3.0) * (1 + 1e-6)  # tilt-rate limit, margin
-    # constrained at 12 horizon steps only: between them the path may bulge a little past the
-    # 95 % margin (measured: 2 micrometres); the margin keeps it far from the Table 1 limit
-    assert np.max(np.abs(poses[:, 0])) <= 0.95 * TABLE_1.x.position + 1e-3
+    assert np.max(np.abs(poses[:, 0])) <= 0.95 * TABLE_1.x.position + 1e-6  # every step is kept
 
 
 def test_default_tuning_tilts_toward_the_target_and_not_beyond():
@@ -238,7 +228,8 @@ def test_backends_agree_on_the_first_move():
         moves = []
         run_ideal(mpc, stimulus, perceived, lambda k, c: moves.append(mpc.last_solution.x[:6].copy()))
         first_moves[backend.name] = np.array(moves)
-    np.testing.assert_allclose(first_moves["piqp"], first_moves["daqp"], atol=1e-5)
+    # PIQP stops at its tolerances (the bench's section 3 measures ~1e-5 on the default lap)
+    np.testing.assert_allclose(first_moves["piqp"], first_moves["daqp"], atol=2e-5)
 
 
 def test_config_is_validated():

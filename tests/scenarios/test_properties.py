@@ -63,7 +63,6 @@ def mpc_tunings(draw) -> MpcSpec:
     config = MpcConfig(
         prediction_horizon=horizon,
         control_moves=draw(st.integers(2, min(12, horizon - 1))),
-        constrained_steps=draw(st.integers(4, 16)),
         weights=weights,
         limit_margin=draw(st.floats(0.5, 1.0)),
         tilt_rate_limit_deg_s=draw(st.one_of(st.none(), st.floats(0.5, 10.0))),
