@@ -39,20 +39,29 @@ from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES
 from cueing.vestibular import REST_STIMULUS
 from platform_model.plant import PlantConfig, PlatformPlant
 from platform_model.reference_point import ReferencePoint
+from scenarios.envelope import EnvelopeConfig
 
 TOLERANCE = 1e-6
 """Excess (a fraction of the limit) below which a limit counts as kept."""
 
 
 def default_controller() -> MpcCueing:
-    """The default MPC on the default rig's eye workspace, with DAQP."""
-    plant = PlatformPlant(PlantConfig())
-    workspace = ReferencePoint(plant.design.geometry.eye).workspace(plant.limits, plant.design.stroke_limit())
+    """The default MPC with DAQP on the workspace a default run gives it (the eye, inside the envelope)."""
+    plant, envelope = PlatformPlant(PlantConfig()), EnvelopeConfig()
+    eye = ReferencePoint(plant.design.geometry.eye)
+    workspace = eye.workspace(envelope.limits(plant.limits), envelope.strokes(plant.design.stroke_limit()))
     return MpcCueing(MpcConfig(), workspace, DaqpActiveSet())
 
 
-def plan_excess(mpc: MpcCueing) -> dict[str, float]:
-    """Worst excess of the last solved plan over each limit group, as a fraction of the limit (<= 0: kept)."""
+def plan_fractions(mpc: MpcCueing) -> dict[str, np.ndarray]:
+    """The last solved plan's limited quantities, as signed fractions of their limits.
+
+    Returns
+    -------
+    dict
+        ``pose`` (Np, m_p) and ``velocity`` (Np, 3) at the steps ``j = 1 .. Np``; ``acceleration``
+        (Np, m_a) and ``rate`` (Np, 3) in the periods ``j = 0 .. Np-1``.
+    """
     x_aug, u_prev, moves = mpc.last_plan()
     pred, b, period = mpc.prediction, mpc.bounds, mpc.config.control_period_s
     y = np.einsum("jya,a->jy", pred.free, x_aug) + np.einsum("jyd,d->jy", pred.forced, moves)
@@ -62,11 +71,16 @@ def plan_excess(mpc: MpcCueing) -> dict[str, float]:
     alpha = np.diff(rates, axis=0) / period
     acceleration = np.hstack([u[:, :3], alpha]) @ b.acceleration_rows.T
     return {
-        "pose": float(np.max(np.abs(pose @ b.pose_rows.T) / b.pose_limit) - 1.0),
-        "velocity": float(np.max(np.abs(y[:, VELOCITIES]) / b.velocity_limit) - 1.0),
-        "acceleration": float(np.max(np.abs(acceleration) / b.acceleration_limit) - 1.0),
-        "rate": float(np.max(np.abs(u[:, 3:]) / b.rate_limit) - 1.0),
+        "pose": pose @ b.pose_rows.T / b.pose_limit,
+        "velocity": y[:, VELOCITIES] / b.velocity_limit,
+        "acceleration": acceleration / b.acceleration_limit,
+        "rate": u[:, 3:] / b.rate_limit,
     }
+
+
+def plan_excess(mpc: MpcCueing) -> dict[str, float]:
+    """Worst excess of the last solved plan over each limit group, as a fraction of the limit (<= 0: kept)."""
+    return {key: float(np.max(np.abs(value)) - 1.0) for key, value in plan_fractions(mpc).items()}
 
 
 def _all_step_rows(mpc: MpcCueing) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

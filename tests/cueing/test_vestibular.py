@@ -4,10 +4,10 @@ import sys
 import control as ct
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from cueing.perception_model import PERCEIVED, build_perception_model
 from cueing.vestibular import (
-    CHANNELS,
     GRAVITY,
     REST_STIMULUS,
     CanalParameters,
@@ -87,10 +87,14 @@ def test_static_tilt_is_indistinguishable_from_acceleration(theta_deg):
     """Perceived f_x at DC equals K_OTH g sin(theta) toward the tilt (nose-up gives +f_x)."""
     theta = np.radians(theta_deg)
     n = 10
-    tilted = np.tile([-GRAVITY * np.sin(theta), 0.0, GRAVITY * np.cos(theta), 0, 0, 0], (n, 1))
-    accelerating = np.tile([-GRAVITY * np.sin(theta), 0.0, GRAVITY, 0, 0, 0], (n, 1))
+    # the specific force in the cockpit frame of a cockpit pitched by theta at rest: R^T (0, 0, g),
+    # from the rotation itself (ISO 8855: positive pitch, nose down, turns +x towards -z)
+    rotation = Rotation.from_euler("ZYX", [0.0, theta, 0.0])
+    tilted = np.tile(np.concatenate([rotation.inv().apply([0.0, 0.0, GRAVITY]), np.zeros(3)]), (n, 1))
     k_oth = OtolithParameters().gain
     assert perceive(tilted, PERIOD)[-1, 0] == pytest.approx(-k_oth * GRAVITY * np.sin(theta))
+    # a level cockpit accelerating forward at -g sin(theta) is felt the same on x
+    accelerating = np.tile([-GRAVITY * np.sin(theta), 0.0, GRAVITY, 0, 0, 0], (n, 1))
     assert perceive(tilted, PERIOD)[-1, 0] == pytest.approx(perceive(accelerating, PERIOD)[-1, 0])
     # the complete platform model: a held pitch angle alone, at DC
     model = build_perception_model(period_s=PERIOD)
@@ -122,7 +126,6 @@ def test_invalid_parameters_are_rejected():
         OtolithParameters(t3_s=-1.0)
     with pytest.raises(ValueError):
         perceive(np.zeros((10, 5)), PERIOD)
-    assert len(CHANNELS) == 6
 
 
 def test_cueing_never_imports_mujoco():

@@ -84,7 +84,14 @@ def test_mjcf_conventions():
     spec = mujoco.MjSpec.from_file(str(RIG_XML))
     assert not spec.compiler.degree  # compiler angle="radian"
     model = spec.compile()
-    assert model.key("home") is not None
+    # the home keyframe is the neutral pose, held: the DOFs at zero, the jacks at their neutral lengths
+    home = model.key("home")
+    np.testing.assert_allclose(home.qpos[[model.joint(j).qposadr[0] for j in DOF_JOINTS.values()]], 0.0)
+    neutral = RigKinematics.from_model(model).neutral_lengths
+    for k, actuator in enumerate(JACK_LEGS):
+        assert home.ctrl[model.actuator(actuator).id] == pytest.approx(neutral[k], abs=1e-9)
+    for actuator in DIRECT_DOFS:
+        assert home.ctrl[model.actuator(actuator).id] == 0.0
     for kind, count in (("body", model.nbody), ("joint", model.njnt), ("geom", model.ngeom), ("actuator", model.nu), ("site", model.nsite), ("sensor", model.nsensor), ("tendon", model.ntendon)):
         for i in range(count):
             name = getattr(model, kind)(i).name

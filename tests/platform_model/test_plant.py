@@ -7,6 +7,7 @@ from platform_model.config import PlantConfig
 from platform_model.limits import DOF_NAMES, TABLE_1
 from platform_model.plant import PlatformPlant
 from platform_model.response import sine_response
+from platform_model.rig import DOF_JOINTS
 
 G = 9.81
 
@@ -124,19 +125,21 @@ def test_stroke_combination_is_clamped_and_reported(plant):
     assert np.all(np.abs(ext) <= plant.design.half_stroke_m + 1e-4)
 
 
+@pytest.mark.parametrize("sign", [1.0, -1.0])
 @pytest.mark.parametrize("dof", DOF_NAMES)
-def test_model_enforces_position_range_against_external_force(plant, dof):
-    """Even with the servos overpowered, the joint end stops keep each DOF in its range."""
+def test_model_enforces_position_range_against_external_force(plant, dof, sign):
+    """Even with the servos overpowered, the joint end stops keep each DOF in its range, both ways."""
     plant.reset()
     i = DOF_NAMES.index(dof)
     data = plant.data
-    joint = plant.model.joint(list(__import__("platform_model.rig", fromlist=["DOF_JOINTS"]).DOF_JOINTS.values())[i])
-    # push hard beyond the limit: 5x the servo's force range
-    force = 5.0 * plant.design.force_range.max() * (1 if dof in ("x", "y", "z") else 1.0)
-    data.qfrc_applied[joint.dofadr[0]] = force
+    joint = plant.model.joint(DOF_JOINTS[dof])
+    # push hard beyond the limit: 5x the servo's largest force (or torque)
+    data.qfrc_applied[joint.dofadr[0]] = sign * 5.0 * plant.design.force_range.max()
     state = hold(plant, np.zeros(6), 1.0)
     data.qfrc_applied[:] = 0.0
-    assert state.pose[i] <= TABLE_1.position[i] * 1.02
+    reached = sign * state.pose[i] / TABLE_1.position[i]
+    assert 0.9 <= reached <= 1.02  # pushed onto the end stop in the push's direction, and held there
+    assert abs(state.pose[i]) <= TABLE_1.position[i] * 1.02
 
 
 def test_non_finite_setpoint_is_refused(plant):

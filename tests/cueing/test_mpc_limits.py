@@ -1,0 +1,115 @@
+"""The MPC's promises on limits and feasibility, tried from random states (see cueing/mpc/qp.py)."""
+
+from functools import lru_cache
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy import optimize
+
+from cueing.interface import CueReference, PlatformFeedback, StepStatus
+from cueing.mpc.qp import N_SLACKS
+from cueing.vestibular import REST_STIMULUS
+from tools.mpc_audit import default_controller, plan_fractions
+
+TOL = 1e-6
+"""Tolerance on every limit, a fraction of the limit (DAQP's primal tolerance is 1e-8 on these rows)."""
+
+
+@lru_cache(maxsize=1)
+def controller():
+    """The default MPC (DAQP) on a default run's workspace; built once, reset by every example."""
+    return default_controller()
+
+
+@lru_cache(maxsize=1)
+def envelope_bounds():
+    """Pose rows, their bounds and the velocity bounds the envelope lets through (beyond the MPC's margin)."""
+    mpc = controller()
+    scale = 1.0 / mpc.config.limit_margin  # the MPC plans within margin * the envelope's limits
+    return mpc.bounds.pose_rows, scale * mpc.bounds.pose_limit, scale * mpc.bounds.velocity_limit
+
+
+def hard_feasible(mpc, x_aug, u_prev):
+    """Whether the QP's own rows and simple bounds can be met with every slack zero (an LP)."""
+    qp = mpc.qp
+    lower, upper = qp.row_bounds(x_aug, u_prev)
+    rows = qp.rows[:, : qp.n_moves]
+    up, low = np.isfinite(upper), np.isfinite(lower)
+    bounds = [(-m if np.isfinite(m) else None, m if np.isfinite(m) else None) for m in qp.x_upper[: qp.n_moves]]
+    result = optimize.linprog(
+        np.zeros(qp.n_moves), A_ub=np.vstack([rows[up], -rows[low]]), b_ub=np.concatenate([upper[up], -lower[low]]),
+        bounds=bounds, method="highs",
+    )
+    return result.status == 0
+
+
+@st.composite
+def measured_states(draw):
+    """A pose inside every pose row of the envelope, a velocity inside its bound (some beyond the MPC's)."""
+    rows, pose_limit, velocity_limit = envelope_bounds()
+    unit = st.floats(-1.0, 1.0)
+    pose = np.array([draw(unit) for _ in range(6)]) * np.array([0.5, 0.5, 0.15, 0.25, 0.2, 0.4])
+    worst = np.max(np.abs(rows @ pose) / pose_limit)
+    pose = pose / max(1.0, worst)  # scaled onto the envelope's boundary where beyond it
+    velocity = np.concatenate([np.array([draw(unit) for _ in range(3)]) * velocity_limit, np.zeros(3)])
+    return PlatformFeedback(pose, velocity)
+
+
+references = st.lists(st.floats(-4.0, 4.0), min_size=6, max_size=6).map(
+    lambda v: np.asarray(v) * np.array([1.0, 1.0, 1.0, 0.1, 0.1, 0.1])
+)
+
+
+def check_solved_plan(mpc):
+    """Every limit at every step and in every period, widened on each side by that side's slack."""
+    qp, solution = mpc.qp, mpc.last_solution
+    slack = solution.x[qp.n_moves :]
+    assert slack.shape == (N_SLACKS,) and np.all(slack >= -TOL)
+    fractions = plan_fractions(mpc)
+    for key, (up, low) in (("pose", slack[0:2]), ("velocity", slack[2:4])):
+        assert np.all(fractions[key] <= 1.0 + up + TOL), key
+        assert np.all(fractions[key] >= -1.0 - low - TOL), key
+    for key in ("acceleration", "rate"):  # hard, in every period
+        assert np.all(np.abs(fractions[key]) <= 1.0 + TOL), key
+    return slack
+
+
+@given(first=measured_states(), second=measured_states(), ref_a=references, ref_b=references)
+def test_every_qp_from_a_state_in_the_envelope_is_solved_and_its_plan_keeps_every_limit_at_every_step(
+    first, second, ref_a, ref_b
+):
+    mpc = controller()
+    mpc.reset(first)
+    assert mpc.make_step(CueReference(REST_STIMULUS, ref_a), first).status == StepStatus.OK
+    check_solved_plan(mpc)
+    # a second QP from another measured state, with the input the first plan applied
+    command = mpc.make_step(CueReference(REST_STIMULUS, ref_b), second)
+    assert command.status == StepStatus.OK
+    slack = check_solved_plan(mpc)
+    x_aug, u_prev, _ = mpc.last_plan()
+    if hard_feasible(mpc, x_aug, u_prev):  # the L1 penalty is exact: no slack where none is needed
+        assert np.all(slack <= TOL)
+
+
+@pytest.mark.parametrize(
+    "pose, velocity",
+    [
+        ((0.475, -0.475, 0, 0, 0, 0), (0, 0, 0)),  # two positions beyond the MPC's 0.470 m, opposite sides
+        ((0.475, 0.475, 0, 0, 0, 0), (0, 0, 0)),
+        ((0, 0, 0, 0, 0, 0), (1.6, -1.6, 0)),  # two velocities beyond the MPC's limit, opposite sides
+    ],
+)
+def test_states_beyond_the_mpc_limits_on_opposite_sides_are_solved(pose, velocity):
+    mpc = controller()
+    assert mpc.bounds.pose_limit[0] == pytest.approx(0.470, abs=1e-3)  # the reproducer's premise
+    feedback = PlatformFeedback(np.array(pose, dtype=float), np.array([*velocity, 0, 0, 0], dtype=float))
+    mpc.reset(feedback)
+    command = mpc.make_step(CueReference(REST_STIMULUS, np.zeros(6)), feedback)
+    assert command.status == StepStatus.OK
+    slack = check_solved_plan(mpc)
+    assert slack.max() > 1e-3  # it is beyond: the slack takes exactly what is needed ...
+    fractions = plan_fractions(mpc)
+    group = fractions["pose"] if any(pose) else fractions["velocity"]
+    assert np.abs(group).max() == pytest.approx(1.0 + slack.max(), abs=1e-6)  # ... and no more
