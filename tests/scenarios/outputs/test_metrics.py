@@ -1,0 +1,93 @@
+"""Unit tests of scenarios.outputs.metrics on constructed traces with known answers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from cueing.vestibular import CHANNELS
+from platform_model.limits import DOF_NAMES, TABLE_1
+from scenarios.outputs.metrics import VIOLATION_TOLERANCE, compute_metrics, correlation, peak_lag
+
+PERIOD = 0.01
+N = 1000
+
+
+def constructed_trace(**columns):
+    """A column getter: the given columns, every other one zero over N steps."""
+    base = {"time_s": np.arange(N) * PERIOD}
+    base.update(columns)
+    return lambda name: np.asarray(base.get(name, np.zeros(N)), dtype=float)
+
+
+def pulse(value, start, length):
+    signal = np.zeros(N)
+    signal[start : start + length] = value
+    return signal
+
+
+def test_each_limit_violated_once_is_counted_once_with_its_duration():
+    beyond = 1.0 + 2 * VIOLATION_TOLERANCE
+    columns = {}
+    for i, d in enumerate(DOF_NAMES):  # position, velocity, acceleration each beyond once, 5 steps
+        columns[f"pos_{d}"] = pulse(beyond * TABLE_1.position[i], 100, 5)
+        columns[f"vel_{d}"] = pulse(-beyond * TABLE_1.velocity[i], 300, 5)
+        columns[f"acc_{d}"] = pulse(beyond * TABLE_1.acceleration[i], 500, 5)
+    # inside the tolerance: used, not a violation
+    columns["pos_x"] = columns["pos_x"] + pulse((1.0 + 0.5 * VIOLATION_TOLERANCE) * TABLE_1.x.position, 700, 3)
+    columns["envelope_y"] = pulse(1.0, 10, 4) + pulse(1.0, 20, 2)  # two interventions
+    metrics = compute_metrics(constructed_trace(**columns), TABLE_1, PERIOD)
+    assert metrics.total_violations == 3 * len(DOF_NAMES)
+    for d in DOF_NAMES:
+        for use in (metrics.dofs[d].position, metrics.dofs[d].velocity, metrics.dofs[d].acceleration):
+            assert use.violations == 1
+            assert use.violation_time_s == pytest.approx(5 * PERIOD)
+            assert use.peak_fraction == pytest.approx(beyond)
+    assert metrics.dofs["y"].envelope_interventions == 2
+    assert metrics.dofs["y"].envelope_time_s == pytest.approx(6 * PERIOD)
+    assert metrics.dofs["x"].envelope_interventions == 0
+
+
+def test_correlation_rmse_and_an_idle_channel_on_known_signals():
+    t = np.arange(N) * PERIOD
+    target = np.sin(2 * np.pi * 0.5 * t)
+    columns = {"target_perceived_f_x": target, "platform_perceived_f_x": 0.5 * target,  # same shape, half size
+               "target_perceived_f_y": target, "platform_perceived_f_y": -target,
+               "target_perceived_f_z": target}  # asked for, nothing given
+    metrics = compute_metrics(constructed_trace(**columns), TABLE_1, PERIOD)
+    fx, fy, fz = (metrics.channels[c] for c in ("f_x", "f_y", "f_z"))
+    rms = math.sqrt(np.mean(target**2))
+    assert fx.correlation == pytest.approx(1.0) and fx.rmse == pytest.approx(0.5 * rms)
+    assert fy.correlation == pytest.approx(-1.0) and fy.rmse == pytest.approx(2.0 * rms)
+    assert fz.correlation == 0.0 and fz.rmse == pytest.approx(rms)
+    idle = metrics.channels["w_z"]  # nothing asked, nothing given
+    assert idle.correlation == 1.0 and idle.rmse == 0.0 and idle.lag_s == 0.0
+    assert set(metrics.channels) == set(CHANNELS)
+
+
+@pytest.mark.parametrize("delay_steps", [12, -7])
+def test_the_lag_is_positive_when_the_platform_comes_later(delay_steps):
+    rng = np.random.default_rng(5)
+    target = np.convolve(rng.normal(size=N + 200), np.ones(15) / 15, mode="same")
+    platform = np.roll(target, delay_steps)
+    assert peak_lag(target[100:-100], platform[100:-100], PERIOD) == pytest.approx(delay_steps * PERIOD)
+
+
+def test_correlation_conventions_for_constant_signals():
+    ramp = np.arange(10.0)
+    assert correlation(np.ones(10), np.ones(10)) == 1.0
+    assert correlation(np.ones(10), ramp) == 0.0
+    assert correlation(ramp, 3 * ramp + 1) == pytest.approx(1.0)
+
+
+def test_tilt_rate_and_solver_figures():
+    rate = pulse(math.radians(4.0), 50, 30) + pulse(-math.radians(5.0), 400, 10)
+    solve = np.full(N, 1e-4)
+    solve[-1] = 5e-3
+    status = pulse(1.0, 200, 3) + pulse(2.0, 600, 4)
+    columns = {"vel_pitch": rate, "solve_time_s": solve, "solver_status": status}
+    metrics = compute_metrics(constructed_trace(**columns), TABLE_1, PERIOD)
+    assert metrics.peak_tilt_rate_deg_s == pytest.approx(5.0)
+    assert metrics.time_above_tilt_threshold_s == pytest.approx(40 * PERIOD)
+    assert metrics.solver.median_s == pytest.approx(1e-4) and metrics.solver.max_s == pytest.approx(5e-3)
+    assert metrics.solver.fallback_steps == 3 and metrics.solver.hold_steps == 4
