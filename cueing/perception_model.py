@@ -18,10 +18,17 @@ angles ``R^T v ~= v - theta x v``, so::
 
 and the otoliths perceive this ``f``: the low-frequency part of a sustained acceleration
 can be rendered by tilt, and the optimiser finds it on its own.
+
+**Yaw.** The translational carriages move in the ground frame, below the yaw: with the cockpit
+yawed by ``psi`` the driver feels ``f_xy = R(psi)^T a_xy`` plus the tilt terms (roll and pitch
+are about the yawed axes, Z-Y'-X''), so at 25 deg 42 % of a lateral carriage acceleration appears
+in f_x. :func:`build_perception_model` takes the yaw ``psi_0`` to linearise about (0: the paper's
+model); the MPC re-linearises about the measured yaw (see :class:`cueing.mpc.config.MpcConfig`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import control as ct
@@ -46,13 +53,16 @@ VELOCITIES = slice(9, 12)
 ANGLES = slice(12, 15)
 
 
-def kinematics_system(gravity: float = GRAVITY) -> ct.StateSpace:
+def kinematics_system(gravity: float = GRAVITY, yaw_rad: float = 0.0) -> ct.StateSpace:
     """Platform kinematics: integrators and the linearised specific force at the head.
 
     Parameters
     ----------
     gravity : float
         Gravitational acceleration [m/s^2].
+    yaw_rad : float
+        Yaw of the cockpit over the ground-frame carriages the specific force is linearised
+        about [rad] (see the module docstring).
 
     Returns
     -------
@@ -70,6 +80,8 @@ def kinematics_system(gravity: float = GRAVITY) -> ct.StateSpace:
     c_stim[0, 7] = -gravity  # f_x = a_x - g pitch
     c_stim[1, 6] = gravity  # f_y = a_y + g roll
     d_stim = np.eye(6)  # f = a + ..., w = Euler rates (small angles)
+    cos, sin = math.cos(yaw_rad), math.sin(yaw_rad)
+    d_stim[0:2, 0:2] = [[cos, sin], [-sin, cos]]  # f_xy = R(psi)^T a_xy: ground-frame carriages, yawed cockpit
     c = np.vstack([c_stim, np.eye(n)])
     d = np.vstack([d_stim, np.zeros((n, 6))])
     return ct.ss(
@@ -119,7 +131,10 @@ class PerceptionModel:
 
 
 def build_perception_model(
-    params: VestibularParameters = VestibularParameters(), period_s: float = 0.01, gravity: float = GRAVITY
+    params: VestibularParameters = VestibularParameters(),
+    period_s: float = 0.01,
+    gravity: float = GRAVITY,
+    yaw_rad: float = 0.0,
 ) -> PerceptionModel:
     """Build the complete platform-perception model with python-control and sample it.
 
@@ -131,13 +146,15 @@ def build_perception_model(
         Control period [s].
     gravity : float
         Gravitational acceleration in the tilt term [m/s^2].
+    yaw_rad : float
+        Cockpit yaw the specific force is linearised about [rad] (0: the paper's model).
 
     Returns
     -------
     PerceptionModel
         The sampled model with its state bookkeeping.
     """
-    kin = kinematics_system(gravity)
+    kin = kinematics_system(gravity, yaw_rad)
     vest = vestibular_system(params)
     vest.name = "vestibular"
     continuous = ct.interconnect(

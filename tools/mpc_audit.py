@@ -141,7 +141,7 @@ def audit(mpc: MpcCueing, states: int, seed: int) -> dict[str, object]:
     """Solve from ``states`` random states; count the plans beyond a limit anywhere in the horizon."""
     rng = np.random.default_rng(seed)
     failed, beyond = 0, {"pose": 0, "velocity": 0, "acceleration": 0, "rate": 0, "any": 0}
-    n_keepable, beyond_keepable = 0, 0
+    n_keepable, beyond_keepable, worst_keepable = 0, 0, 0.0
     worst = {k: 0.0 for k in ("pose", "velocity", "acceleration", "rate")}
     for _ in range(states):
         feedback = random_feedback(mpc, rng)
@@ -156,13 +156,14 @@ def audit(mpc: MpcCueing, states: int, seed: int) -> dict[str, object]:
         if keepable(mpc, x_aug, u_prev):
             n_keepable += 1
             beyond_keepable += max(excess.values()) > TOLERANCE
+            worst_keepable = max(worst_keepable, max(excess.values()))
         for key, value in excess.items():
             worst[key] = max(worst[key], value)
             beyond[key] += value > TOLERANCE
         beyond["any"] += max(excess.values()) > TOLERANCE
     return {
         "states": states, "not_solved": failed, "plans_beyond": beyond, "worst_excess": worst,
-        "keepable": n_keepable, "beyond_keepable": beyond_keepable,
+        "keepable": n_keepable, "beyond_keepable": beyond_keepable, "worst_keepable": worst_keepable,
     }
 
 
@@ -180,7 +181,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"{key:<14} {result['plans_beyond'][key]:>10}                {100 * worst:>8.2f}")
     print(f"any            {result['plans_beyond']['any']:>10}")
     print(f"of the {result['keepable']} solved plans from states that can keep every limit (LP), "
-          f"{result['beyond_keepable']} go beyond one")
+          f"{result['beyond_keepable']} go beyond one, by at most {100 * result['worst_keepable']:.2f} % of the limit")
 
 
 if __name__ == "__main__":

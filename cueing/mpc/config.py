@@ -100,6 +100,12 @@ class MpcConfig:
         rows, fractions of their limits) that keep the QP feasible from every measured state
         (see :mod:`cueing.mpc.qp`) [-]. Above the rows' multipliers the slacks are zero
         whenever the limits can be kept.
+    yaw_bin_deg : float or None
+        Width of the yaw bins [deg] in which the perception model is re-linearised about the
+        model's yaw (the carriages move in the ground frame, below the cockpit's yaw; see
+        :mod:`cueing.perception_model`): the QP of the bin's centre is built on first use and
+        kept, and the controller switches to it once the yaw is a quarter bin past the current
+        bin's edge (one QP set-up per switch). None: the model at yaw 0 (the paper's).
     time_budget_s : float or None
         If set, a solve slower than this counts as failed (real-time studies). Off by
         default because it makes results depend on the machine.
@@ -116,7 +122,8 @@ class MpcConfig:
     preview: bool = False
     platform_delay_s: float = 0.04
     feedback_time_constant_s: float = 0.5
-    slack_weight: float = 1e6
+    slack_weight: float = 1e3
+    yaw_bin_deg: float | None = None
     time_budget_s: float | None = None
 
     def __post_init__(self) -> None:
@@ -138,6 +145,8 @@ class MpcConfig:
             raise ValueError("MpcConfig.feedback_time_constant_s must be >= 0")
         if not self.slack_weight > 0:
             raise ValueError("MpcConfig.slack_weight must be > 0")
+        if self.yaw_bin_deg is not None and not (math.isfinite(self.yaw_bin_deg) and self.yaw_bin_deg > 0):
+            raise ValueError("MpcConfig.yaw_bin_deg must be > 0 or None")
         if self.time_budget_s is not None and not self.time_budget_s > 0:
             raise ValueError("MpcConfig.time_budget_s must be > 0 or None")
 

@@ -40,15 +40,23 @@ last pose (status ``HOLD``). It recovers as soon as a solve succeeds again.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from cueing.interface import CueCommand, CueReference, PlatformFeedback, StepStatus
 from cueing.mpc.config import MpcConfig
-from cueing.mpc.prediction import build_prediction, move_steps
+from cueing.mpc.prediction import Prediction, build_prediction, move_steps
 from cueing.mpc.qp import CondensedQP, QPBounds
 from cueing.mpc.solvers import PiqpDense, QPSolution, QPSolver, QPStatus
-from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES, build_perception_model
+from cueing.perception_model import (
+    ANGLES,
+    KINEMATIC_STATES,
+    POSITIONS,
+    VELOCITIES,
+    PerceptionModel,
+    build_perception_model,
+)
 from platform_model.limits import ReferenceWorkspace
 
 
@@ -87,6 +95,23 @@ def qp_bounds(config: MpcConfig, workspace: ReferenceWorkspace) -> QPBounds:
     )
 
 
+@dataclass(frozen=True)
+class _Linearisation:
+    """Everything that depends on the yaw the perception model is linearised about."""
+
+    yaw: float
+    model: PerceptionModel
+    prediction: Prediction
+    qp: CondensedQP
+    back_state: np.ndarray
+    back_input: np.ndarray
+    augment: np.ndarray
+    vectors: np.ndarray
+    command_z: np.ndarray
+    command_m: np.ndarray
+    propagate: np.ndarray
+
+
 class MpcCueing:
     """The MPC motion cueing algorithm (implements :class:`cueing.interface.CueingAlgorithm`).
 
@@ -111,45 +136,45 @@ class MpcCueing:
         self, config: MpcConfig, workspace: ReferenceWorkspace, solver: QPSolver | None = None, *, composed: bool = True
     ) -> None:
         self.config = config
-        self.model = build_perception_model(config.vestibular, config.control_period_s)
-        moves = move_steps(config.prediction_horizon, config.control_moves, config.move_spacing)
-        self.prediction = build_prediction(self.model, config.prediction_horizon, moves)
         self.bounds = qp_bounds(config, workspace)
-        self.qp = CondensedQP(
-            self.prediction,
-            config.weights,
-            self.bounds,
-            config.slack_weight,
-            config.control_period_s,
-        )
+        self._moves = move_steps(config.prediction_horizon, config.control_moves, config.move_spacing)
+        self._composed = composed
+        self._bin_width = None if config.yaw_bin_deg is None else math.radians(config.yaw_bin_deg)
+        self._bin = 0
+        self._lin = self._linearise(0.0)
+        self._linearisations = {0: self._lin}
         self.solver = solver if solver is not None else PiqpDense()
         self.solver.setup(self.qp.hessian, self.qp.rows, self.qp.x_lower, self.qp.x_upper)
         kin = self.model.kinematic_index
         # a slice when the kinematic states are contiguous (they are: python-control puts the
         # kinematics block first), which is cheaper than fancy indexing every step
         self._kin = slice(int(kin[0]), int(kin[-1]) + 1) if np.array_equal(kin, np.arange(kin[0], kin[-1] + 1)) else kin
-        a_inv = np.linalg.inv(self.model.a)
-        self._back_state = np.eye(self.model.n_states) - a_inv  # dx = (I - A^-1) x + A^-1 B u_prev
-        self._back_input = a_inv @ self.model.b
-        self._composed = composed
-        self._compose()
+        self._f = np.zeros(self.qp.n)
+        self._f[self.qp.n_moves :] = self.qp.slack_cost
+        self._lower = np.zeros(self.qp.rows.shape[0])
+        self._upper = np.zeros(self.qp.rows.shape[0])
         tau = config.feedback_time_constant_s
         self._feedback_gain = 1.0 if tau == 0 else 1.0 - math.exp(-config.control_period_s / tau)
         self._delay = config.delay_steps
         self.last_solution: QPSolution | None = None
         self.reset(PlatformFeedback(np.zeros(6), np.zeros(6)))
 
-    def _compose(self) -> None:
-        """Constant matrices of the composed step, on z = [x (model state); u(k-1)]."""
-        model, qp, pred = self.model, self.qp, self.prediction
+    def _linearise(self, yaw: float) -> _Linearisation:
+        """Model, prediction, QP and the composed step's matrices, linearised about ``yaw`` [rad]."""
+        config = self.config
+        model = build_perception_model(config.vestibular, config.control_period_s, yaw_rad=yaw)
+        pred = build_prediction(model, config.prediction_horizon, self._moves)
+        qp = CondensedQP(pred, config.weights, self.bounds, config.slack_weight, config.control_period_s)
+        # the composed step, on z = [x (model state); u(k-1)]
         nx, nd = model.n_states, qp.n_moves
-        augment = np.block([[self._back_state, self._back_input], [model.c, model.d]])  # x_aug = M z
+        a_inv = np.linalg.inv(model.a)
+        back_state = np.eye(nx) - a_inv  # dx = (I - A^-1) x + A^-1 B u_prev
+        back_input = a_inv @ model.b
+        augment = np.block([[back_state, back_input], [model.c, model.d]])  # x_aug = M z
         to_f = qp.gain_state @ augment
         to_f[:, nx:] += qp.gain_input
         to_offset = qp.offset_state @ augment
         to_offset[:, nx:] += qp.offset_input
-        self._augment = augment
-        self._vectors = np.vstack([to_f, to_offset])  # -> [f; row offsets]
         pose_rows = np.r_[np.arange(POSITIONS.start, POSITIONS.stop), np.arange(ANGLES.start, ANGLES.stop)]
         first = np.vstack([pred.free[0][pose_rows], pred.free[0][VELOCITIES]]) @ augment  # y(k+1) rows
         command_z = np.zeros((18, nx + 6))  # pose (6), pose rate (6), u(k) (6)
@@ -161,12 +186,39 @@ class MpcCueing:
         command_m[6:9] = pred.forced[0][VELOCITIES]
         command_m[9:12] = pred.inputs[0][3:]
         command_m[12:] = pred.inputs[0]
-        self._command_z, self._command_m = command_z, command_m
-        self._propagate = np.hstack([model.a, model.b])  # x(k+1) = [A B] [x; u(k)]
-        self._f = np.zeros(qp.n)
-        self._f[nd:] = qp.slack_cost
-        self._lower = np.zeros(qp.rows.shape[0])
-        self._upper = np.zeros(qp.rows.shape[0])
+        return _Linearisation(
+            yaw, model, pred, qp, back_state, back_input, augment,
+            vectors=np.vstack([to_f, to_offset]),  # -> [f; row offsets]
+            command_z=command_z, command_m=command_m,
+            propagate=np.hstack([model.a, model.b]),  # x(k+1) = [A B] [x; u(k)]
+        )
+
+    def _follow_yaw(self) -> None:
+        """Switch to the linearisation of the model's yaw bin (hysteresis: a quarter bin past its edge)."""
+        width = self._bin_width
+        yaw = float(self._x[self._kin][KINEMATIC_STATES.index("yaw")])
+        if width is None or abs(yaw - self._bin * width) <= 0.75 * width:
+            return
+        self._bin = int(round(yaw / width))
+        if self._bin not in self._linearisations:
+            self._linearisations[self._bin] = self._linearise(self._bin * width)
+        self._lin = self._linearisations[self._bin]
+        self.solver.setup(self.qp.hessian, self.qp.rows, self.qp.x_lower, self.qp.x_upper)
+
+    @property
+    def model(self) -> PerceptionModel:
+        """The perception model of the current linearisation."""
+        return self._lin.model
+
+    @property
+    def prediction(self) -> Prediction:
+        """The condensed prediction of the current linearisation."""
+        return self._lin.prediction
+
+    @property
+    def qp(self) -> CondensedQP:
+        """The QP of the current linearisation."""
+        return self._lin.qp
 
     @property
     def control_period_s(self) -> float:
@@ -194,8 +246,8 @@ class MpcCueing:
         """
         if self._plan is None:
             return None
-        z, moves = self._plan
-        return self._augment @ z, z[self.model.n_states :].copy(), moves.copy()
+        lin, z, moves = self._plan
+        return lin.augment @ z, z[lin.model.n_states :].copy(), moves.copy()
 
     def reset(self, feedback: PlatformFeedback) -> None:
         """Start from the measured state with the perception at rest."""
@@ -205,7 +257,7 @@ class MpcCueing:
         self._x[self._kin] = self._kinematic_state(feedback)
         self._commanded = np.tile(self._x[self._kin], (self._delay + 1, 1))  # ring: k-L .. k
         self._oldest = 0
-        self._plan: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # x_aug, u_prev, z
+        self._plan: tuple[_Linearisation, np.ndarray, np.ndarray] | None = None  # linearisation, z, moves
         self._plan_age = 0
         self._last_pose = feedback.pose.copy()
         self._last_rate = feedback.velocity.copy()
@@ -238,7 +290,7 @@ class MpcCueing:
 
     def augmented_state(self, x: np.ndarray) -> np.ndarray:
         """Wang's augmented state ``[dx(k); y(k)]`` for the model state ``x``."""
-        dx = self._back_state @ x + self._back_input @ self._u_prev
+        dx = self._lin.back_state @ x + self._lin.back_input @ self._u_prev
         return np.concatenate([dx, self.model.c @ x + self.model.d @ self._u_prev])
 
     def make_step(self, reference: CueReference, feedback: PlatformFeedback) -> CueCommand:
@@ -258,6 +310,7 @@ class MpcCueing:
             iterations.
         """
         self.observe(feedback)
+        self._follow_yaw()
         ref = self._reference(reference)
         z, x = self._state, self._x
         if self._composed:
@@ -275,7 +328,7 @@ class MpcCueing:
             and (budget is None or solution.solve_time_s <= budget)
         )
         if ok:
-            self._plan = (z.copy(), solution.x[: self.qp.n_moves])  # the solver returns a fresh x
+            self._plan = (self._lin, z.copy(), solution.x[: self.qp.n_moves])  # the solver returns a fresh x
             self._plan_age = 0
             status = StepStatus.OK
         else:
@@ -288,7 +341,7 @@ class MpcCueing:
         else:  # the trapezoidal integral of the rates (item 4 of the module docstring)
             pose = self._last_pose + (0.5 * self.config.control_period_s) * (self._last_rate + rate)
         self._last_pose, self._last_rate = pose, rate
-        x[:] = self._propagate @ np.concatenate((x, u_now))  # the model, driven by what was applied
+        x[:] = self._lin.propagate @ np.concatenate((x, u_now))  # the model, driven by what was applied
         self._u_prev[:] = u_now
         if status == StepStatus.HOLD:  # the command stands still: so does the model
             x[self._kin] = self._kinematic_state(PlatformFeedback(pose, rate))
@@ -299,7 +352,7 @@ class MpcCueing:
     def _composed_vectors(self, z: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """f and the row bounds with one matrix product (see :meth:`_compose`)."""
         nd = self.qp.n_moves
-        w = self._vectors @ z
+        w = self._lin.vectors @ z
         if reference.ndim == 1:
             np.subtract(w[:nd], self.qp.gain_reference @ reference, out=self._f[:nd])
         else:
@@ -316,16 +369,17 @@ class MpcCueing:
         j = 1 + age
         if j > self.prediction.horizon:
             return None, np.zeros(6), np.zeros(6)
-        z, moves = self._plan
+        lin, z, moves = self._plan
         if self._composed and age == 0:
-            out = self._command_z @ z
-            out += self._command_m @ moves
+            out = lin.command_z @ z
+            out += lin.command_m @ moves
             return out[:6], out[6:12], out[12:]
-        u_prev = z[self.model.n_states :]
-        x_aug = self._augment @ z
-        y = self.prediction.free[j - 1] @ x_aug + self.prediction.forced[j - 1] @ moves
-        u_cmd = u_prev + self.prediction.inputs[j - 1] @ moves  # input during the period ending at j
-        u_now = u_prev + self.prediction.inputs[age] @ moves
+        pred = lin.prediction
+        u_prev = z[lin.model.n_states :]
+        x_aug = lin.augment @ z
+        y = pred.free[j - 1] @ x_aug + pred.forced[j - 1] @ moves
+        u_cmd = u_prev + pred.inputs[j - 1] @ moves  # input during the period ending at j
+        u_now = u_prev + pred.inputs[age] @ moves
         pose = np.concatenate([y[POSITIONS], y[ANGLES]])
         rate = np.concatenate([y[VELOCITIES], u_cmd[3:]])
         return pose, rate, u_now

@@ -5,7 +5,7 @@ Every backend solves the same problem, whose matrices and simple bounds are fixe
 
     minimise    1/2 x' H x + f' x
     subject to  x_lower <= x <= x_upper          (simple bounds; +-inf allowed)
-                lower   <= A x <= upper          (general rows, finite)
+                lower   <= A x <= upper          (general rows; +-inf on the open side of a one-sided row)
 
 - :class:`PiqpDense`: PIQP's dense interior-point solver (the paper-faithful default:
   a general QP solver, no warm start).
@@ -17,6 +17,7 @@ Every backend solves the same problem, whose matrices and simple bounds are fixe
 from __future__ import annotations
 
 import enum
+import hashlib
 import time
 from dataclasses import dataclass
 from typing import Protocol
@@ -146,49 +147,62 @@ _DAQP_INF = 1e30  # DAQP treats bounds beyond this as absent
 class DaqpActiveSet:
     """DAQP dual active-set backend, warm-started from the previous working set.
 
+    A ``setup`` with matrices it has seen before (the MPC switching back to a QP it used, see
+    ``MpcConfig.yaw_bin_deg``) reuses that problem's DAQP model, factorisation and working set
+    instead of building them again; up to ``cached`` problems are kept.
+
     Parameters
     ----------
     primal_tol : float
         DAQP's primal feasibility tolerance.
     iter_limit : int
         Iteration limit.
+    cached : int
+        Set-up problems kept [-].
     """
 
     name = "daqp"
 
-    def __init__(self, primal_tol: float = 1e-8, iter_limit: int = 1000) -> None:
+    def __init__(self, primal_tol: float = 1e-8, iter_limit: int = 1000, cached: int = 16) -> None:
         import daqp
 
         self._daqp = daqp
         self._settings = {"primal_tol": primal_tol, "iter_limit": iter_limit}
-        self._model = None
-        self._n = 0
+        self._cached = cached
+        self._problems: dict[bytes, _DaqpProblem] = {}
+        self._problem: _DaqpProblem | None = None
 
     def setup(self, hessian: np.ndarray, rows: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray) -> None:
-        self._hessian = np.ascontiguousarray(hessian, dtype=float)
-        self._rows = np.ascontiguousarray(rows, dtype=float)
-        self._n = n = hessian.shape[0]
-        self._model = None
+        hessian = np.ascontiguousarray(hessian, dtype=float)
+        rows = np.ascontiguousarray(rows, dtype=float)
+        n = hessian.shape[0]
         # DAQP takes one bound vector: the simple bounds first, then the rows
-        self._upper = np.empty(n + rows.shape[0])
-        self._lower = np.empty_like(self._upper)
-        self._upper[:n] = np.minimum(x_upper, _DAQP_INF)
-        self._lower[:n] = np.maximum(x_lower, -_DAQP_INF)
+        upper = np.empty(n + rows.shape[0])
+        lower = np.empty_like(upper)
+        upper[:n] = np.minimum(x_upper, _DAQP_INF)
+        lower[:n] = np.maximum(x_lower, -_DAQP_INF)
+        digest = hashlib.blake2b(b"".join(a.tobytes() for a in (hessian, rows, upper[:n], lower[:n]))).digest()
+        if digest not in self._problems:
+            if len(self._problems) >= self._cached:
+                del self._problems[next(iter(self._problems))]  # the oldest
+            self._problems[digest] = _DaqpProblem(hessian, rows, n, upper, lower)
+        self._problem = self._problems[digest]
 
     def solve(self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> QPSolution:
-        n = self._n
-        self._upper[n:] = upper
-        self._lower[n:] = lower
+        problem = self._problem
+        n = problem.n
+        problem.upper[n:] = np.minimum(upper, _DAQP_INF)
+        problem.lower[n:] = np.maximum(lower, -_DAQP_INF)
         start = time.perf_counter()
-        if self._model is None:
-            self._model = self._daqp.Model()
-            self._model.settings = self._settings
-            flag, _ = self._model.setup(self._hessian, f, self._rows, self._upper, self._lower)
+        if problem.model is None:
+            problem.model = self._daqp.Model()
+            problem.model.settings = self._settings
+            flag, _ = problem.model.setup(problem.hessian, f, problem.rows, problem.upper, problem.lower)
             if flag < 0:
                 raise ValueError(f"DAQP could not set up the QP (exit flag {flag}); is H positive definite?")
         else:
-            self._model.update(f=f, bupper=self._upper, blower=self._lower)
-        x, _, exitflag, info = self._model.solve()
+            problem.model.update(f=f, bupper=problem.upper, blower=problem.lower)
+        x, _, exitflag, info = problem.model.solve()
         elapsed = time.perf_counter() - start
         if exitflag > 0:
             status = QPStatus.SOLVED
@@ -200,6 +214,18 @@ class DaqpActiveSet:
             status = QPStatus.NUMERICAL
         lam = info["lam"]  # fresh arrays from DAQP on every solve: views are safe
         return QPSolution(x, status, int(info["iterations"]), elapsed, lam[n:], lam[:n])
+
+
+@dataclass
+class _DaqpProblem:
+    """One set-up DAQP problem: its matrices, bound vectors and (after the first solve) its model."""
+
+    hessian: np.ndarray
+    rows: np.ndarray
+    n: int
+    upper: np.ndarray
+    lower: np.ndarray
+    model: object | None = None
 
 
 BACKENDS: dict[str, type] = {"piqp": PiqpDense, "daqp": DaqpActiveSet}
