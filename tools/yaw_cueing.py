@@ -9,6 +9,7 @@ the cue tracking of f_x and f_y measured in the plant (platform-perceived agains
 the peak yaw and the MPC's step times::
 
     python -m tools.yaw_cueing --bin-deg 5
+    python -m tools.yaw_cueing --scenario lap --as-shipped
 """
 
 from __future__ import annotations
@@ -47,12 +48,14 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="slalom")
     parser.add_argument("--bin-deg", type=float, default=5.0, help="yaw bin width of the re-linearisation [deg]")
+    parser.add_argument("--as-shipped", action="store_true", help="the scenario as shipped, without the yaw-heavy overrides")
     args = parser.parse_args(argv)
+    overrides = [] if args.as_shipped else YAW_HEAVY
     rows = {
-        "yaw 0 (paper)": run(args.scenario, YAW_HEAVY),
-        f"re-linearised, {args.bin_deg:g} deg bins": run(args.scenario, [*YAW_HEAVY, f"algorithm.mpc.yaw_bin_deg={args.bin_deg}"]),
+        "yaw 0 (paper)": run(args.scenario, overrides),
+        f"re-linearised, {args.bin_deg:g} deg bins": run(args.scenario, [*overrides, f"algorithm.mpc.yaw_bin_deg={args.bin_deg}"]),
     }
-    print(f"{args.scenario}, yaw-heavy (overrides: {'; '.join(YAW_HEAVY)})")
+    print(f"{args.scenario} (overrides: {'; '.join(overrides) or 'none'})")
     keys = list(next(iter(rows.values())))
     print(f"{'model':<28}" + "".join(f"{k:>14}" for k in keys))
     for name, row in rows.items():

@@ -206,6 +206,11 @@ class MpcCueing:
         self.solver.setup(self.qp.hessian, self.qp.rows, self.qp.x_lower, self.qp.x_upper)
 
     @property
+    def linearisation_yaw(self) -> float:
+        """The yaw the current perception model is linearised about [rad] (0 unless ``yaw_bin_deg`` is set)."""
+        return self._lin.yaw
+
+    @property
     def model(self) -> PerceptionModel:
         """The perception model of the current linearisation."""
         return self._lin.model

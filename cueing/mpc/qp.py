@@ -54,6 +54,14 @@ from cueing.perception_model import ANGLES, PERCEIVED, POSITIONS, VELOCITIES
 N_SLACKS = 4
 """Slacks: upper and lower side of the pose rows, then of the velocity rows."""
 
+HULL_POINTS: tuple[tuple[float, float, float], ...] = ((1.0, 0.5, 0.0),)
+"""The inner control points of a segment's quadratic checked besides its ends, as weights ``(a, b, c)``
+of ``a q(m) + b T q'(m) + c q(end)``: its Bezier control point ``P1 = q(m) + T q'(m) / 2``. Splitting each
+segment at its middle (de Casteljau: ``(1, 1/4, 0), (3/4, 1/4, 1/4), (1/2, 1/4, 1/2)``) is tighter: from
+random states on the edge of what can be kept, 2 instead of 8 of 201 plans used a slack though every
+step could be kept, by at most 0.21 instead of 2.24 % of the limit (``tools/mpc_audit.py``), for 534
+instead of 390 rows and about 7 us more per DAQP solve."""
+
 
 @dataclass(frozen=True)
 class QPBounds:
@@ -169,17 +177,20 @@ class CondensedQP:
                 offset_input.append(np.zeros((rows.shape[0], nu)))
                 groups.append(np.full(rows.shape[0], group))
         seg_length = dict(zip(moves, np.diff(np.append(moves, np_))))
+        rows = pose_rows[curved]
         for m in self.bezier_moves:
-            half = 0.5 * seg_length[m] * period_s
-            rows = pose_rows[curved]
-            at_start = rows @ (pose_of_output + half * rate_of_output)  # q(m) + T/2 q'(m), outputs part
-            rate_rows = half * rows[:, 3:]  # the Euler-rate part of q'(m): the input u(k+m)
+            end, duration = m + seg_length[m], seg_length[m] * period_s
             forced_m = prediction.forced[m - 1] if m > 0 else np.zeros((ny, nd))  # y(k) is the measured output
             free_m = prediction.free[m - 1] if m > 0 else prediction.c_aug
-            forced.append(at_start @ forced_m + rate_rows @ prediction.inputs[m][3:])
-            offset_free.append(at_start @ free_m)
-            offset_input.append(np.hstack([np.zeros((len(curved), 3)), rate_rows]))
-            groups.append(np.zeros(len(curved), dtype=int))
+            for at_start, at_rate, at_end in HULL_POINTS:  # a q(m) + b T q'(m) + c q(end)
+                start_rows = rows @ (at_start * pose_of_output + at_rate * duration * rate_of_output)
+                rate_rows = at_rate * duration * rows[:, 3:]  # the Euler-rate part of q'(m): the input u(k+m)
+                end_rows = at_end * rows @ pose_of_output
+                forced.append(start_rows @ forced_m + rate_rows @ prediction.inputs[m][3:]
+                              + end_rows @ prediction.forced[end - 1])
+                offset_free.append(start_rows @ free_m + end_rows @ prediction.free[end - 1])
+                offset_input.append(np.hstack([np.zeros((len(curved), 3)), rate_rows]))
+                groups.append(np.zeros(len(curved), dtype=int))
         forced = np.vstack(forced)
         groups = np.concatenate(groups)
         n_q = forced.shape[0]
