@@ -1,6 +1,6 @@
 """The one interface every cueing algorithm implements, and the data it exchanges.
 
-The closed loop (see :mod:`scenarios.apps.run`) calls, once per control period::
+The closed loop (:class:`scenarios.loop.ClosedLoop`) calls, once per control period::
 
     command = algorithm.make_step(reference, feedback)
 

@@ -1,6 +1,6 @@
 """The platform plant: the MuJoCo rig driven by position servos, one control period at a time.
 
-Usage, as the closed loop in :mod:`scenarios.apps.run` does it::
+Usage, as the closed loop in :mod:`scenarios.loop` does it::
 
     plant = PlatformPlant(PlantConfig())
     state = plant.reset()

@@ -3,12 +3,17 @@
 Both cueing algorithms get the same scaled target (a fair comparison needs it): the
 vehicle stimulus is scaled per channel about rest (gravity is never scaled), then the
 target is perceived with the vestibular model, on the whole replay at once.
+
+The closed loop (:class:`scenarios.loop.ClosedLoop`) reads its targets through the
+:class:`TargetSource` protocol: :class:`TargetMotion` is the offline replay; a live feed
+(UDP telemetry) implements the same four members.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -50,9 +55,40 @@ class CueScaling:
         return REST_STIMULUS + deviation
 
 
+class TargetSource(Protocol):
+    """Where the closed loop gets, step by step, the vehicle motion and what to cue.
+
+    Step ``k`` is the control step starting at ``k * T`` (``T`` the control period).
+    """
+
+    @property
+    def steps(self) -> int | None:
+        """Control steps the source covers (the run's length), or None for a feed that
+        runs until it is stopped."""
+        ...
+
+    def vehicle_stimulus(self, k: int) -> np.ndarray:
+        """The vehicle stimulus at the eye point in step ``k``, (6,), channels ``f_x, f_y,
+        f_z, w_x, w_y, w_z`` [m/s^2, rad/s], vehicle frame."""
+        ...
+
+    def reference(self, k: int, preview_steps: int) -> CueReference:
+        """The cueing reference for step ``k``, with up to ``preview_steps`` future steps of
+        perceived target (``None`` when the future is unknown, as in a live feed)."""
+        ...
+
+    def ended(self, k: int) -> str | None:
+        """Why the source has no fresh motion for step ``k`` (it ended, or a live feed went
+        stale), or None while it delivers. The loop then trips the safety envelope, which
+        returns the platform to neutral; the source keeps answering with rest."""
+        ...
+
+
 @dataclass(frozen=True)
 class TargetMotion:
     """The vehicle motion, the scaled target and its perception, on the control grid.
+
+    An offline :class:`TargetSource` (the whole replay is known, so it previews).
 
     Parameters
     ----------
@@ -64,13 +100,16 @@ class TargetMotion:
         Scaled target stimulus, (N, 6).
     perceived : numpy.ndarray
         Perceived target (relative to rest), (N, 6).
+    end_step : int or None
+        The step from which the rows are rest padding because the vehicle source stopped
+        (:meth:`for_steps`); None when the source covers every step.
     """
 
     time_s: np.ndarray
     vehicle: np.ndarray
     target: np.ndarray
     perceived: np.ndarray
-    _empty: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)), repr=False)
+    end_step: int | None = None
 
     @classmethod
     def build(
@@ -82,10 +121,41 @@ class TargetMotion:
         target = scaling.apply(vehicle)
         return cls(grid.time_s, vehicle, target, perceive(target, period_s, vestibular))
 
+    def for_steps(self, steps: int, period_s: float) -> "TargetMotion":
+        """This motion cut to ``steps`` control steps, or padded with rest to that many when
+        the source is shorter (the perceived target then holds its last value, and
+        :meth:`ended` reports the stop from the first padded step on)."""
+        if steps <= len(self):
+            return TargetMotion(self.time_s[:steps], self.vehicle[:steps], self.target[:steps], self.perceived[:steps])
+        extra = steps - len(self)
+        rest = np.tile(REST_STIMULUS, (extra, 1))
+        return TargetMotion(
+            np.arange(steps) * period_s,
+            np.vstack([self.vehicle, rest]),
+            np.vstack([self.target, rest]),
+            np.vstack([self.perceived, np.repeat(self.perceived[-1:], extra, axis=0)]),
+            end_step=len(self),
+        )
+
     def __len__(self) -> int:
         return len(self.time_s)
+
+    @property
+    def steps(self) -> int:
+        """Control steps covered (:class:`TargetSource`)."""
+        return len(self.time_s)
+
+    def vehicle_stimulus(self, k: int) -> np.ndarray:
+        """The vehicle stimulus of step ``k``, (6,) (a view)."""
+        return self.vehicle[k]
 
     def reference(self, k: int, preview_steps: int) -> CueReference:
         """The reference for control step ``k``, with ``preview_steps`` future steps (views)."""
         preview = self.perceived[k + 1 : k + 1 + preview_steps] if preview_steps else None
         return CueReference(self.target[k], self.perceived[k], preview)
+
+    def ended(self, k: int) -> str | None:
+        """The stop of the vehicle source, from the first padded step on (:meth:`for_steps`)."""
+        if self.end_step is None or k < self.end_step:
+            return None
+        return f"the vehicle source stopped at {self.time_s[self.end_step]:.2f} s"

@@ -28,18 +28,21 @@ import argparse
 import json
 import platform
 import time
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from tempfile import TemporaryDirectory
 
 import numpy as np
 
-from cueing.interface import CueReference, PlatformFeedback
 from cueing.mpc.config import MpcConfig
 from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import BACKENDS, QPStatus, available_backends
+from platform_model.ideal import IdealPlant
+from platform_model.limits import ReferenceWorkspace
+from platform_model.reference_point import ReferencePoint
 from scenarios.apps.run import run_scenario
-from scenarios.scenario import MpcSpec, load_scenario
+from scenarios.loop import ClosedLoop, build_loop, planning_workspace
+from scenarios.scenario import MpcSpec, Scenario, load_scenario
 
 
 class _Recorder:
@@ -64,62 +67,44 @@ class _Recorder:
         return solution
 
 
-class _Timed:
-    """Wraps an algorithm and times its make_step calls."""
-
-    def __init__(self, inner) -> None:
-        self.inner = inner
-        self.step_times: list[float] = []
-        self.iterations: list[int] = []
-
-    control_period_s = property(lambda self: self.inner.control_period_s)
-    preview_steps = property(lambda self: self.inner.preview_steps)
-
-    def reset(self, feedback) -> None:
-        self.inner.reset(feedback)
-
-    def make_step(self, reference, feedback):
-        start = time.perf_counter()
-        command = self.inner.make_step(reference, feedback)
-        self.step_times.append(time.perf_counter() - start)
-        self.iterations.append(command.iterations)
-        return command
-
-
 def _stats(seconds: list[float] | np.ndarray) -> dict[str, float]:
     a = np.asarray(seconds) * 1e6
     return {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)), "max_us": float(a.max())}
 
 
-def _build_mpc(backend: str, config: MpcConfig, recorder: bool = False):
-    from platform_model.plant import PlatformPlant
-    from platform_model.reference_point import ReferencePoint
+@dataclass(frozen=True)
+class _RecordedMpc:
+    """The scenario's MPC with its backend wrapped in a :class:`_Recorder` (an algorithm
+    specification for :func:`scenarios.loop.build_loop`)."""
 
-    plant = PlatformPlant()
-    workspace = ReferencePoint(plant.design.geometry.eye).workspace(plant.limits, plant.design.stroke_limit())
-    solver = BACKENDS[backend]()
-    if recorder:
-        solver = _Recorder(solver)
-    return MpcCueing(config, workspace, solver), solver
+    spec: MpcSpec
+    recorders: list = field(default_factory=list)
+
+    def build(self, workspace: ReferenceWorkspace, period_s: float) -> MpcCueing:
+        recorder = _Recorder(BACKENDS[self.spec.backend_name]())
+        self.recorders.append(recorder)
+        return MpcCueing(self.spec.config, workspace, recorder)
+
+
+def _lap(duration_s: float | None, *sets: str) -> Scenario:
+    return load_scenario("lap", list(sets) + ([f"duration_s={duration_s}"] if duration_s else []))
 
 
 def mpc_in_the_loop(backend: str, duration_s: float | None) -> dict:
-    """Section 1: make_step timing in the closed loop with the plant."""
-    sets = ["output.record=false"] + ([f"duration_s={duration_s}"] if duration_s else [])
-    scenario = load_scenario("lap", sets)
-    mpc, _ = _build_mpc(backend, scenario.algorithm.config)
-    timed = _Timed(mpc)
-    with TemporaryDirectory() as out:
-        run_scenario(scenario, out, algorithm=timed)
-    qp = mpc.qp
+    """Section 1: make_step timing in the closed loop with the plant (the MPC of a default
+    run: built by :func:`scenarios.loop.build_loop`, inside the envelope's limits)."""
+    loop = build_loop(_lap(duration_s, "output.record=false", f"algorithm.backend={backend}"))
+    loop.reset()
+    records = [loop.step() for _ in range(loop.steps)]
+    qp = loop.algorithm.qp
     return {
         "backend": backend,
         "qp_variables": qp.n,
         "qp_rows": int(qp.rows.shape[0]),
         "qp_simple_bounds": qp.n,
-        "step": _stats(timed.step_times),
-        "iterations_median": float(np.median(timed.iterations)),
-        "iterations_max": int(max(timed.iterations)),
+        "step": _stats([r.timing.algorithm_s for r in records]),
+        "iterations_median": float(np.median([r.command.iterations for r in records])),
+        "iterations_max": int(max(r.command.iterations for r in records)),
     }
 
 
@@ -127,8 +112,7 @@ def closed_loop(duration_s: float | None) -> dict:
     """Section 2: real-time factor of the full run, without and with the recording."""
     out = {}
     for record in (False, True):
-        sets = [f"output.record={'true' if record else 'false'}"] + ([f"duration_s={duration_s}"] if duration_s else [])
-        scenario = load_scenario("lap", sets)
+        scenario = _lap(duration_s, f"output.record={'true' if record else 'false'}")
         with TemporaryDirectory() as tmp:
             result = run_scenario(scenario, tmp)
         steps = result.metrics.steps
@@ -142,13 +126,11 @@ def closed_loop(duration_s: float | None) -> dict:
 
 
 def _recorded_qps(duration_s: float | None) -> _Recorder:
-    sets = ["output.record=false"] + ([f"duration_s={duration_s}"] if duration_s else [])
-    scenario = load_scenario("lap", sets)
-    backend = MpcSpec().backend_name
-    mpc, recorder = _build_mpc(backend, scenario.algorithm.config, recorder=True)
+    scenario = _lap(duration_s, "output.record=false")
+    spec = _RecordedMpc(scenario.algorithm)
     with TemporaryDirectory() as out:
-        run_scenario(scenario, out, algorithm=mpc)
-    return recorder
+        run_scenario(scenario, out, algorithm=spec)
+    return spec.recorders[0]
 
 
 def backends_on_identical_qps(recorder: _Recorder) -> dict:
@@ -186,25 +168,22 @@ def dump_qps(recorder: _Recorder, path: Path) -> None:
 
 
 def horizon_sweep(duration_s: float = 30.0, horizons: tuple[int, ...] = (25, 50, 100, 200, 400)) -> dict:
-    """Section 4: per-step cost against the horizon, per backend, the plant replaced by the model."""
-    from scenarios.sources.lap import LapFile
-    from scenarios.targets import CueScaling, TargetMotion
-
-    targets = TargetMotion.build(LapFile(duration_s=duration_s).motion(), 0.01, CueScaling())
+    """Section 4: per-step cost against the horizon, per backend, the plant replaced by the model
+    (:class:`~platform_model.ideal.IdealPlant`, no envelope), in the default run's workspace."""
+    scenario = _lap(duration_s, "output.record=false")
+    base = build_loop(scenario)
+    targets, period = base.targets, base.period_s
+    workspace = planning_workspace(scenario, base.plant, base.reference_point)
+    pivot = ReferencePoint(np.zeros(3))
     out = {}
     for name in available_backends():
         rows = []
         for horizon in horizons:
             config = replace(MpcConfig(), prediction_horizon=horizon, constrained_steps=min(MpcConfig().constrained_steps, horizon))
-            mpc, _ = _build_mpc(name, config)
-            feedback = PlatformFeedback(np.zeros(6), np.zeros(6))
-            mpc.reset(feedback)
-            times = []
-            for k in range(len(targets)):
-                start = time.perf_counter()
-                command = mpc.make_step(CueReference(targets.target[k], targets.perceived[k]), feedback)
-                times.append(time.perf_counter() - start)
-                feedback = PlatformFeedback(command.pose, command.pose_rate)
+            mpc = MpcCueing(config, workspace, BACKENDS[name]())
+            loop = ClosedLoop(targets, mpc, IdealPlant(period), pivot, None, period)
+            loop.reset()
+            times = [loop.step().timing.algorithm_s for _ in range(loop.steps)]
             rows.append({"Np": horizon, "Nc": config.control_moves, "qp_variables": mpc.qp.n, "qp_rows": int(mpc.qp.rows.shape[0]), **_stats(times)})
         out[name] = rows
     return out
@@ -229,7 +208,8 @@ def machine() -> dict:
 
 def _print(results: dict) -> None:
     print(f"machine: {results['machine']}")
-    print("\n1. MPC per step in the closed loop (make_step: reference + QP data + solve + command)")
+    print("\n1. MPC per step in the closed loop (make_step: reference + QP data + solve + command);")
+    print("   the MPC of a default run: planned inside the envelope's limits (0.99 of the ranges, 0.85 of the accelerations)")
     print(f"{'backend':8s} {'vars':>5s} {'rows':>5s} {'median us':>10s} {'p99 us':>9s} {'max us':>9s} {'iters med/max':>14s}")
     for row in results["mpc_in_the_loop"]:
         s = row["step"]

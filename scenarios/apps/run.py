@@ -1,17 +1,13 @@
-"""The closed loop: vehicle source -> target -> cueing -> safety envelope -> MuJoCo plant.
+"""A whole run: the closed loop (:mod:`scenarios.loop`) with its outputs hung on it.
 
-Written out in :func:`run_scenario`, in the manner of dm_control's ``Environment.step``::
+:func:`run_scenario` is the loop and three watchers::
 
-    state = plant.reset()
-    algorithm.reset(feedback(state))
-    for k in range(steps):
-        reference = targets.reference(k, algorithm.preview_steps)
-        command = algorithm.make_step(reference, feedback(state))   # reference-point pose
-        pose, rate = reference_point.to_dof(command.pose, command.pose_rate)
-        safe = envelope.filter(pose, rate, holding=command.status == HOLD)
-        plant.command(safe.pose, safe.rate)
-        record(k, reference, state, command, safe)                 # state at the step's start
-        state = plant.step()                                        # 10 x 1 ms of physics
+    loop = build_loop(scenario, algorithm)
+    loop.reset()
+    while not loop.done:
+        outputs.capture(loop.k)        # rig poses for the recording, at the step's start
+        record = loop.step()           # one control period
+        outputs.add(record)            # trace row (and recording), flushed per chunk
 
 Row ``k`` of the trace holds the state measured at the start of step ``k`` (time
 ``k * T``), the reference of step ``k`` and the setpoint sent in it. Outputs go to one
@@ -30,32 +26,18 @@ from pathlib import Path
 
 import numpy as np
 
-from cueing.interface import CueingAlgorithm, PlatformFeedback, StepStatus
-from cueing.vestibular import CHANNELS, REST_STIMULUS, StreamingPerception, VestibularParameters
-from platform_model.limits import DOF_NAMES
-from platform_model.plant import PlantState, PlatformPlant
-from platform_model.reference_point import ReferencePoint
+from cueing.interface import CueingAlgorithm
+from cueing.vestibular import StreamingPerception, VestibularParameters
 from platform_model.rig import ACTUATORS, MOVING_BODIES
-from scenarios.envelope import SafetyEnvelope
+from scenarios.loop import AlgorithmSpec, ClosedLoop, StepRecord, build_loop
 from scenarios.outputs.metrics import RunMetrics, metrics_from_trace
 from scenarios.outputs.recording import RunRecording
+from scenarios.outputs.trace import PLATFORM_COLUMNS, PLATFORM_PERCEIVED_COLUMNS, TraceWriter, fill_row
 from scenarios.scenario import Scenario
-from scenarios.sources.lap import LapFile
-from scenarios.sources.validation import check_motion
-from scenarios.targets import TargetMotion
-from scenarios.outputs.trace import COLUMNS, TraceWriter, group
 
-_VEHICLE = group("vehicle_", CHANNELS)
-_TARGET = group("target_", CHANNELS)
-_TARGET_PERCEIVED = group("target_perceived_", CHANNELS)
-_PLATFORM = group("platform_", CHANNELS)
-_PLATFORM_PERCEIVED = group("platform_perceived_", CHANNELS)
-_CMD = group("cmd_", DOF_NAMES)
-_POS, _VEL, _ACC = group("pos_", DOF_NAMES), group("vel_", DOF_NAMES), group("acc_", DOF_NAMES)
-_ACTUATOR_NAMES = tuple(a.removesuffix("_actuator") for a in ACTUATORS)
-_ACT, _FORCE = group("act_", _ACTUATOR_NAMES), group("force_", _ACTUATOR_NAMES)
-_ENVELOPE = group("envelope_", DOF_NAMES)
-_SCALARS = {c.name: i for i, c in enumerate(COLUMNS)}
+PHASES = ("reference", "algorithm", "envelope", "plant command", "physics", "trace and recording")
+"""The phases of :attr:`RunResult.phase_time_s`: the five of :class:`scenarios.loop.StepTiming`
+and the outputs."""
 
 
 @dataclass(frozen=True)
@@ -103,42 +85,93 @@ class RunResult:
         return self.simulated_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
 
 
-def _targets(scenario: Scenario, period_s: float, perception: VestibularParameters) -> tuple[TargetMotion, float | None, tuple[str, ...]]:
-    """The target motion for the run, the time the source ends early (if it does), notes."""
-    if isinstance(scenario.source, LapFile):
-        imported = scenario.source.read()
-        motion, notes = imported.motion, imported.notes
-    else:
-        motion, notes = scenario.source.motion(), ()
-    check_motion(motion.time_s, motion.specific_force, motion.angular_velocity, motion.name or type(scenario.source).__name__)
-    targets = TargetMotion.build(motion, period_s, scenario.scaling, perception)
-    duration = scenario.duration_s
-    if duration is None:
-        return targets, None, notes
-    steps = int(round(duration / period_s))
-    if steps <= len(targets):
-        return TargetMotion(targets.time_s[:steps], targets.vehicle[:steps], targets.target[:steps], targets.perceived[:steps]), None, notes
-    # the source stops before the run does: rest from there on, and the envelope parks the rig
-    extra = steps - len(targets)
-    rest = np.tile(REST_STIMULUS, (extra, 1))
-    last = targets.perceived[-1:]
-    padded = TargetMotion(
-        np.arange(steps) * period_s,
-        np.vstack([targets.vehicle, rest]),
-        np.vstack([targets.target, rest]),
-        np.vstack([targets.perceived, np.repeat(last, extra, axis=0)]),
-    )
-    return padded, len(targets) * period_s, notes
+class _Outputs:
+    """The trace (always) and the recording (when the scenario records), fed step by step."""
+
+    def __init__(self, out: Path, scenario: Scenario, loop: ClosedLoop, chunk_rows: int) -> None:
+        self.plant = plant = loop.plant
+        self.chunk_rows = chunk_rows
+        self.perception = StreamingPerception(loop.period_s, VestibularParameters())
+        self.recording = None
+        if scenario.record:
+            ranges = plant.model.actuator_ctrlrange[[plant.model.actuator(a).id for a in ACTUATORS]]
+            self.recording = RunRecording(out / "run.rrd", plant.model, plant.limits, ranges, scenario.name)
+            self.bodies = np.empty((chunk_rows, len(MOVING_BODIES), 7))
+            self.legs = np.empty((chunk_rows, 3, 2, 3))
+        metadata = {"scenario": json.dumps(scenario.summary())}
+        self.trace = TraceWriter(out / "trace.parquet", metadata, chunk_rows, self._finish_chunk)
+
+    def _finish_chunk(self, rows: np.ndarray) -> None:
+        rows[:, PLATFORM_PERCEIVED_COLUMNS] = self.perception.process(rows[:, PLATFORM_COLUMNS])
+        if self.recording is not None:
+            self.recording.write(rows, self.bodies[: len(rows)], self.legs[: len(rows)])
+
+    def capture(self, k: int) -> None:
+        """Keep the rig's body and leg poses now, at the start of step ``k`` (recording only)."""
+        if self.recording is not None:
+            i = k % self.chunk_rows
+            position, quaternion = self.plant.body_frames()
+            self.bodies[i, :, :3], self.bodies[i, :, 3:] = position, quaternion
+            self.legs[i] = self.plant.jack_legs()
+
+    def add(self, record: StepRecord) -> bool:
+        """Add the step's trace row; True when that completed (and wrote) a chunk."""
+        fill_row(self.trace.row(), record)
+        return self.trace.commit() is not None
+
+    def close(self) -> None:
+        """Flush and close the files."""
+        self.trace.close()
+        if self.recording is not None:
+            self.recording.close()
 
 
-def _feedback(reference_point: ReferencePoint, state: PlantState) -> PlatformFeedback:
-    return PlatformFeedback(*reference_point.from_dof(state.pose, state.velocity))
+@dataclass(frozen=True)
+class _Drive:
+    """How driving the loop ended."""
+
+    finished: bool
+    reason: str | None
+    error: BaseException | None
+    wall_s: float
+    phase_time_s: dict[str, float]
+
+
+def _drive(loop: ClosedLoop, outputs: _Outputs, progress: Callable[[int, int], None] | None) -> _Drive:
+    """Run the loop to its end with the outputs on it; keep what an interruption leaves."""
+    steps = loop.steps
+    totals = [0.0] * len(PHASES)
+    clock = time.perf_counter
+    loop.reset()
+    start = clock()
+    error, reason = None, None
+    try:
+        while not loop.done:
+            t0 = clock()
+            outputs.capture(loop.k)
+            t1 = clock()
+            record = loop.step()
+            t2 = clock()
+            if outputs.add(record) and progress is not None:
+                progress(loop.k, steps)
+            t3 = clock()
+            for i, seconds in enumerate(record.timing):
+                totals[i] += seconds
+            totals[5] += (t1 - t0) + (t3 - t2)
+    except BaseException as exc:  # noqa: BLE001 - outputs must survive Ctrl-C or any error; re-raised below
+        error = exc
+        what = "interrupted by the user" if isinstance(exc, KeyboardInterrupt) else f"stopped by an error ({exc!r})"
+        reason = f"{what} at step {loop.k} ({loop.k * loop.period_s:.2f} s)"
+    finally:
+        wall = clock() - start
+        outputs.close()
+    return _Drive(error is None, reason, error, wall, dict(zip(PHASES, totals)))
 
 
 def run_scenario(
     scenario: Scenario,
     out_dir: str | Path,
-    algorithm: CueingAlgorithm | None = None,
+    algorithm: CueingAlgorithm | AlgorithmSpec | None = None,
     progress: Callable[[int, int], None] | None = None,
     chunk_rows: int = 1000,
 ) -> RunResult:
@@ -150,9 +183,10 @@ def run_scenario(
         What to run.
     out_dir : str or pathlib.Path
         Output folder (created).
-    algorithm : CueingAlgorithm, optional
-        Use this algorithm object instead of building the scenario's (for custom or
-        instrumented algorithms; it must plan in the scenario's reference point).
+    algorithm : CueingAlgorithm or AlgorithmSpec, optional
+        Use this algorithm object (it must plan in the scenario's reference point), or
+        build one from this specification, instead of the scenario's
+        (:func:`scenarios.loop.build_loop`).
     progress : callable, optional
         Called as ``progress(step, steps)`` every chunk.
     chunk_rows : int
@@ -165,113 +199,24 @@ def run_scenario(
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    plant = PlatformPlant(scenario.plant)
-    period = plant.config.control_period_s
-    perception = VestibularParameters()
-    targets, source_end_s, notes = _targets(scenario, period, perception)
-    offset = plant.design.geometry.eye if scenario.reference_point == "eye" else np.zeros(3)
-    reference_point = ReferencePoint(offset)
-    # the algorithm plans inside what the envelope lets through
-    workspace = reference_point.workspace(scenario.envelope.limits(plant.limits), scenario.envelope.strokes(plant.design.stroke_limit()))
-    if algorithm is None:
-        algorithm = scenario.algorithm.build(workspace, period)
-    envelope = SafetyEnvelope(scenario.envelope, plant.limits, plant.workspace, period)
-    platform_perception = StreamingPerception(period, perception)
-    steps = len(targets)
-
-    bodies = np.empty((chunk_rows, len(MOVING_BODIES), 7))
-    legs = np.empty((chunk_rows, 3, 2, 3))
-    recording = None
-    if scenario.record:
-        ranges = plant.model.actuator_ctrlrange[[plant.model.actuator(a).id for a in ACTUATORS]]
-        recording = RunRecording(out / "run.rrd", plant.model, plant.limits, ranges, scenario.name)
-
-    def finish_chunk(rows: np.ndarray) -> None:
-        rows[:, _PLATFORM_PERCEIVED] = platform_perception.process(rows[:, _PLATFORM])
-        if recording is not None:
-            recording.write(rows, bodies[: len(rows)], legs[: len(rows)])
-
-    trace = TraceWriter(out / "trace.parquet", {"scenario": json.dumps(scenario.summary())}, chunk_rows, finish_chunk)
-    holding = StepStatus.HOLD
-    state = plant.reset()
-    algorithm.reset(_feedback(reference_point, state))
-    envelope.reset(state.pose)
-    finished, reason, error = False, None, None
-    phases = dict.fromkeys(("reference", "algorithm", "envelope", "plant command", "physics", "trace and recording"), 0.0)
-    clock = time.perf_counter
-    start = clock()
-    k = 0
-    try:
-        for k in range(steps):
-            t0 = clock()
-            if source_end_s is not None and k * period >= source_end_s:
-                envelope.trip(f"the vehicle source stopped at {source_end_s:.2f} s")
-            reference = targets.reference(k, algorithm.preview_steps)
-            t1 = clock()
-            command = algorithm.make_step(reference, _feedback(reference_point, state))
-            t2 = clock()
-            pose, rate = reference_point.to_dof(command.pose, command.pose_rate)
-            safe = envelope.filter(pose, rate, holding=command.status == holding)
-            t3 = clock()
-            plant.command(safe.pose, safe.rate)
-            t4 = clock()
-
-            row = trace.row()
-            i = k % chunk_rows
-            row[_SCALARS["time_s"]] = k * period
-            row[_VEHICLE] = targets.vehicle[k]
-            row[_TARGET] = reference.stimulus
-            row[_TARGET_PERCEIVED] = reference.perceived
-            row[_PLATFORM[:3]] = state.eye_specific_force
-            row[_PLATFORM[3:]] = state.eye_angular_velocity
-            row[_CMD] = safe.pose
-            row[_POS], row[_VEL], row[_ACC] = state.pose, state.velocity, state.acceleration
-            row[_ACT], row[_FORCE] = state.actuator_position, state.actuator_force
-            row[_SCALARS["solve_time_s"]] = command.solve_time_s
-            row[_SCALARS["solver_status"]] = int(command.status)
-            row[_SCALARS["solver_iterations"]] = command.iterations
-            row[_ENVELOPE] = safe.intervened
-            row[_SCALARS["envelope_stroke_limited"]] = safe.stroke_limited
-            row[_SCALARS["envelope_fault"]] = safe.fault is not None
-            if recording is not None:
-                position, quaternion = plant.body_frames()
-                bodies[i, :, :3], bodies[i, :, 3:] = position, quaternion
-                legs[i] = plant.jack_legs()
-            t5 = clock()
-            state = plant.step()
-            t6 = clock()
-            if trace.commit() is not None and progress is not None:
-                progress(k + 1, steps)
-            t7 = clock()
-            phases["reference"] += t1 - t0
-            phases["algorithm"] += t2 - t1
-            phases["envelope"] += t3 - t2
-            phases["plant command"] += t4 - t3
-            phases["physics"] += t6 - t5
-            phases["trace and recording"] += (t5 - t4) + (t7 - t6)
-        finished = True
-    except BaseException as exc:  # noqa: BLE001 - outputs must survive Ctrl-C or any error; re-raised below
-        error = exc
-        what = "interrupted by the user" if isinstance(exc, KeyboardInterrupt) else f"stopped by an error ({exc!r})"
-        reason = f"{what} at step {k} ({k * period:.2f} s)"
-    finally:
-        wall = time.perf_counter() - start
-        trace.close()
-        if recording is not None:
-            recording.close()
+    loop = build_loop(scenario, algorithm)
+    outputs = _Outputs(out, scenario, loop, chunk_rows)
+    drive = _drive(loop, outputs, progress)
+    rows = outputs.trace.rows_written
     if progress is not None:
-        progress(trace.rows_written, steps)
-    run_notes = tuple(notes) + ((f"safety envelope: {envelope.fault}",) if envelope.fault else ()) + ((reason,) if reason else ())
+        progress(rows, loop.steps)
+    fault = loop.fault
+    notes = loop.notes + ((f"safety envelope: {fault}",) if fault else ()) + ((drive.reason,) if drive.reason else ())
     metrics = metrics_from_trace(
         out / "trace.parquet",
-        plant.limits,
-        period,
-        finished=finished,
-        fault=envelope.fault,
-        notes=run_notes,
+        loop.plant.limits,
+        loop.period_s,
+        finished=drive.finished,
+        fault=fault,
+        notes=notes,
         scenario=scenario.summary(),
     )
     (out / "metrics.json").write_text(json.dumps(asdict(metrics), indent=2), encoding="utf-8")
-    if error is not None:
-        raise error
-    return RunResult(out, metrics, wall, trace.rows_written * period, run_notes, phases)
+    if drive.error is not None:
+        raise drive.error
+    return RunResult(out, metrics, drive.wall_s, rows * loop.period_s, notes, drive.phase_time_s)

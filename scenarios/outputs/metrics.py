@@ -12,7 +12,8 @@ Definitions:
   steps) with their total duration; the safety envelope's interventions, likewise;
 - tilt rate: the larger of the measured roll and pitch rates; its peak, and the time it
   spends above the tilt-rate threshold;
-- solver: solve time median, p99 and max, and the steps on fallback or hold.
+- solver: solve time median, p99 and max, and the steps on fallback or hold;
+- the steps in which the plant's own workspace clamp had to change a setpoint.
 """
 
 from __future__ import annotations
@@ -82,7 +83,11 @@ class SolverMetrics:
 
 @dataclass(frozen=True)
 class RunMetrics:
-    """Everything ``metrics.json`` holds about one run."""
+    """Everything ``metrics.json`` holds about one run.
+
+    ``plant_clamp_steps`` counts the steps in which the plant's own workspace clamp changed
+    the setpoint it was sent (zero while the safety envelope does its job).
+    """
 
     channels: dict[str, ChannelMetrics]
     dofs: dict[str, DofMetrics]
@@ -93,6 +98,7 @@ class RunMetrics:
     steps: int
     duration_s: float
     total_violations: int
+    plant_clamp_steps: int
     finished: bool = True
     fault: str | None = None
     notes: tuple[str, ...] = ()
@@ -210,6 +216,7 @@ def compute_metrics(
         steps=n,
         duration_s=n * period_s,
         total_violations=total,
+        plant_clamp_steps=int(np.count_nonzero(col("plant_clamped"))),
         finished=finished,
         fault=fault,
         notes=tuple(notes),

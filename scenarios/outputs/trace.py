@@ -19,6 +19,7 @@ import pyarrow.parquet as pq
 from cueing.vestibular import CHANNELS
 from platform_model.limits import DOF_NAMES
 from platform_model.rig import ACTUATORS
+from scenarios.loop import StepRecord
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,7 @@ def _columns() -> tuple[Column, ...]:
     cols += [
         Column("envelope_stroke_limited", "-", "1 when the envelope scaled heave/roll/pitch back to the jack strokes"),
         Column("envelope_fault", "-", "1 once a fault has latched and the platform returns to neutral"),
+        Column("plant_clamped", "-", "1 when the plant's own workspace clamp changed the setpoint (0 behind the envelope)"),
     ]
     return tuple(cols)
 
@@ -86,6 +88,47 @@ COLUMN_INDEX: dict[str, int] = {c.name: i for i, c in enumerate(COLUMNS)}
 def group(prefix: str, names: tuple[str, ...]) -> np.ndarray:
     """Indices of the columns ``prefix + name`` for each name (e.g. all ``cmd_`` columns)."""
     return np.array([COLUMN_INDEX[f"{prefix}{n}"] for n in names])
+
+
+_VEHICLE, _TARGET = group("vehicle_", CHANNELS), group("target_", CHANNELS)
+_TARGET_PERCEIVED = group("target_perceived_", CHANNELS)
+PLATFORM_COLUMNS = group("platform_", CHANNELS)
+"""Indices of the ``platform_*`` (eye-point sensor) columns, channel order."""
+PLATFORM_PERCEIVED_COLUMNS = group("platform_perceived_", CHANNELS)
+"""Indices of the ``platform_perceived_*`` columns, channel order."""
+_CMD = group("cmd_", DOF_NAMES)
+_POS, _VEL, _ACC = group("pos_", DOF_NAMES), group("vel_", DOF_NAMES), group("acc_", DOF_NAMES)
+_ACTUATOR_NAMES = tuple(a.removesuffix("_actuator") for a in ACTUATORS)
+_ACT, _FORCE = group("act_", _ACTUATOR_NAMES), group("force_", _ACTUATOR_NAMES)
+_ENVELOPE = group("envelope_", DOF_NAMES)
+_SCALAR = {name: COLUMN_INDEX[name] for name in ("time_s", "solve_time_s", "solver_status", "solver_iterations")}
+_SCALAR.update({name: COLUMN_INDEX[name] for name in ("envelope_stroke_limited", "envelope_fault", "plant_clamped")})
+
+
+def fill_row(row: np.ndarray, record: StepRecord) -> None:
+    """Fill a trace row (in place) from a closed-loop step on the MuJoCo plant.
+
+    Every column but ``platform_perceived_*``, which needs the whole run's platform signal
+    (:class:`~cueing.vestibular.StreamingPerception`, per chunk).
+    """
+    state, command, setpoint, index = record.state, record.command, record.setpoint, _SCALAR
+    row[index["time_s"]] = record.time_s
+    row[_VEHICLE] = record.vehicle
+    row[_TARGET] = record.reference.stimulus
+    row[_TARGET_PERCEIVED] = record.reference.perceived
+    row[PLATFORM_COLUMNS[:3]] = state.eye_specific_force
+    row[PLATFORM_COLUMNS[3:]] = state.eye_angular_velocity
+    row[_CMD] = setpoint.pose
+    row[_POS], row[_VEL], row[_ACC] = state.pose, state.velocity, state.acceleration
+    row[_ACT], row[_FORCE] = state.actuator_position, state.actuator_force
+    row[index["solve_time_s"]] = command.solve_time_s
+    row[index["solver_status"]] = int(command.status)
+    row[index["solver_iterations"]] = command.iterations
+    row[_ENVELOPE] = setpoint.intervened
+    row[index["envelope_stroke_limited"]] = setpoint.stroke_limited
+    row[index["envelope_fault"]] = setpoint.fault is not None
+    row[index["plant_clamped"]] = record.clamp.clamped
+
 
 
 class TraceWriter:

@@ -12,7 +12,11 @@ from cueing.mpc.prediction import augment, build_prediction, constrained_steps, 
 from cueing.mpc.solvers import DaqpActiveSet, PiqpDense
 from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES, build_perception_model
 from cueing.vestibular import GRAVITY, REST_STIMULUS, perceive
+from platform_model.ideal import IdealPlant
 from platform_model.limits import TABLE_1, CoupledLimit, ReferenceWorkspace
+from platform_model.reference_point import ReferencePoint
+from scenarios.loop import ClosedLoop
+from scenarios.targets import TargetMotion
 
 STROKES = CoupledLimit(
     names=("front", "rear_left", "rear_right"),
@@ -31,18 +35,15 @@ def step_target(amplitude=1.5, n=1500, start=50, channel=0):
 
 def run_ideal(mpc, stimulus, perceived, on_step=None):
     """Closed loop with a plant that is the model: it reaches each command exactly."""
-    feedback = REST
-    mpc.reset(feedback)
-    poses, rates = [], []
-    for k in range(len(stimulus)):
-        preview = perceived[k + 1 : k + 1 + mpc.preview_steps] if mpc.preview_steps else None
-        command = mpc.make_step(CueReference(stimulus[k], perceived[k], preview), feedback)
+    targets = TargetMotion(np.arange(len(stimulus)) * 0.01, stimulus, stimulus, perceived)
+    loop = ClosedLoop(targets, mpc, IdealPlant(0.01), ReferencePoint(np.zeros(3)), None, 0.01)
+    loop.reset()
+    commands = []
+    while not loop.done:
+        commands.append(loop.step().command)
         if on_step:
-            on_step(k, command)
-        feedback = PlatformFeedback(command.pose, command.pose_rate)
-        poses.append(command.pose)
-        rates.append(command.pose_rate)
-    return np.array(poses), np.array(rates)
+            on_step(len(commands) - 1, commands[-1])
+    return np.array([c.pose for c in commands]), np.array([c.pose_rate for c in commands])
 
 
 def test_wang_augmented_model_predicts_like_the_plain_model():

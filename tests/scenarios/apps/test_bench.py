@@ -1,16 +1,16 @@
 """The speed work must not change results: backends agree, dumps are valid, fast = plain."""
 
+from dataclasses import dataclass
+
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
 from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import BACKENDS
-from platform_model.plant import PlatformPlant
-from platform_model.reference_point import ReferencePoint
 from scenarios.apps.bench import _recorded_qps, backends_on_identical_qps, dump_qps
 from scenarios.apps.run import run_scenario
-from scenarios.scenario import load_scenario
+from scenarios.scenario import MpcSpec, load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -46,14 +46,22 @@ def test_the_dumped_qps_reload_and_their_solutions_satisfy_their_constraints(rec
         np.testing.assert_allclose(solver.result.x[:60], qps["x"][i][:60], atol=1e-4)
 
 
+@dataclass(frozen=True)
+class _Mpc:
+    """The scenario's MPC, composed or plain (an algorithm specification for build_loop)."""
+
+    spec: MpcSpec
+    composed: bool
+
+    def build(self, workspace, period_s):
+        return MpcCueing(self.spec.config, workspace, BACKENDS[self.spec.backend_name](), composed=self.composed)
+
+
 def test_the_composed_step_gives_the_plain_closed_loop_trace(tmp_path):
     scenario = load_scenario("lap", ["duration_s=15", "output.record=false"])
-    plant = PlatformPlant(scenario.plant)
-    workspace = ReferencePoint(plant.design.geometry.eye).workspace(plant.limits, plant.design.stroke_limit())
     traces = {}
     for composed in (True, False):
-        algorithm = MpcCueing(scenario.algorithm.config, workspace, BACKENDS[scenario.algorithm.backend_name](), composed=composed)
-        result = run_scenario(scenario, tmp_path / str(composed), algorithm=algorithm)
+        result = run_scenario(scenario, tmp_path / str(composed), algorithm=_Mpc(scenario.algorithm, composed))
         traces[composed] = pq.read_table(result.trace_path)
     for name in traces[True].column_names:
         if name in ("solve_time_s", "solver_iterations"):

@@ -43,6 +43,7 @@ def test_default_lap_inside_the_workspace_in_both_modes(lap_runs):
     for run in lap_runs.values():
         assert run.metrics.total_violations == 0
         assert run.metrics.solver.fallback_steps == 0
+        assert run.metrics.plant_clamp_steps == 0  # the envelope leaves the plant's clamp nothing to do
         assert sum(d.envelope_interventions for d in run.metrics.dofs.values()) == 0
 
 
