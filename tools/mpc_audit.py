@@ -45,12 +45,15 @@ TOLERANCE = 1e-6
 """Excess (a fraction of the limit) below which a limit counts as kept."""
 
 
-def default_controller() -> MpcCueing:
-    """The default MPC with DAQP on the workspace a default run gives it (the eye, inside the envelope)."""
+def default_controller(composed: bool = True) -> MpcCueing:
+    """The default MPC with DAQP on the workspace a default run gives it (the eye, inside the envelope).
+
+    ``composed=False`` runs the plain, step-by-step formulation (see :class:`MpcCueing`).
+    """
     plant, envelope = PlatformPlant(PlantConfig()), EnvelopeConfig()
     eye = ReferencePoint(plant.design.geometry.eye)
     workspace = eye.workspace(envelope.limits(plant.limits), envelope.strokes(plant.design.stroke_limit()))
-    return MpcCueing(MpcConfig(), workspace, DaqpActiveSet())
+    return MpcCueing(MpcConfig(), workspace, DaqpActiveSet(), composed=composed)
 
 
 def plan_fractions(mpc: MpcCueing) -> dict[str, np.ndarray]:

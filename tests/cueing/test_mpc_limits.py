@@ -113,3 +113,20 @@ def test_states_beyond_the_mpc_limits_on_opposite_sides_are_solved(pose, velocit
     fractions = plan_fractions(mpc)
     group = fractions["pose"] if any(pose) else fractions["velocity"]
     assert np.abs(group).max() == pytest.approx(1.0 + slack.max(), abs=1e-6)  # ... and no more
+
+
+
+@lru_cache(maxsize=1)
+def plain_controller():
+    """The default MPC through the plain, step-by-step formulation (``composed=False``)."""
+    return default_controller(composed=False)
+
+
+@given(state=measured_states(), reference=references)
+def test_the_composed_step_solves_the_plain_formulations_qp(state, reference):
+    solutions = []
+    for mpc in (controller(), plain_controller()):
+        mpc.reset(state)
+        assert mpc.make_step(CueReference(REST_STIMULUS, reference), state).status == StepStatus.OK
+        solutions.append(mpc.last_solution.x)
+    np.testing.assert_allclose(solutions[0], solutions[1], atol=1e-8)
