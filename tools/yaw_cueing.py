@@ -48,12 +48,13 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="slalom")
     parser.add_argument("--bin-deg", type=float, default=5.0, help="yaw bin width of the re-linearisation [deg]")
-    parser.add_argument("--as-shipped", action="store_true", help="the scenario as shipped, without the yaw-heavy overrides")
+    parser.add_argument("--as-shipped", action="store_true", help="the scenario without the yaw-heavy overrides")
     args = parser.parse_args(argv)
     overrides = [] if args.as_shipped else YAW_HEAVY
+    relinearised = [*overrides, f"algorithm.mpc.yaw_bin_deg={args.bin_deg}"]
     rows = {
         "yaw 0 (paper)": run(args.scenario, overrides),
-        f"re-linearised, {args.bin_deg:g} deg bins": run(args.scenario, [*overrides, f"algorithm.mpc.yaw_bin_deg={args.bin_deg}"]),
+        f"re-linearised, {args.bin_deg:g} deg bins": run(args.scenario, relinearised),
     }
     print(f"{args.scenario} (overrides: {'; '.join(overrides) or 'none'})")
     keys = list(next(iter(rows.values())))

@@ -12,8 +12,9 @@ Sections (all on the embedded default lap with the default tuning unless said):
    largest difference between their solutions, and their solve times;
 4. **horizon sweep**: Np in 25, 50, 100, 200, 400 with Nc fixed (the default 10 moves,
    spread over the horizon; the state rows sit at the segment ends and the segments' Bezier
-   points, so their number follows Nc, not Np), per backend, on the first 30 s of the lap with the plant replaced by the model
-   (so only the MPC is timed). The QP's size then does not depend on Np at all: only the
+   points, so their number follows Nc, not Np), per backend, on the first 30 s of the lap
+   with the plant replaced by the model (so only the MPC is timed). The QP's size then
+   hardly depends on Np (only through which segments are longer than one step): the
    constant matrices, built once, grow with it.
 
 ``--dump-qp FILE.npz`` writes the recorded QPs (section 3) for other solvers:
