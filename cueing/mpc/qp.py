@@ -3,8 +3,8 @@
 Decision vector ``z = [dU; s]``: the ``Nc * nu`` input moves, then four non-negative slacks
 ``s = (s_pose_up, s_pose_low, s_velocity_up, s_velocity_low)``, one per side of each group of
 state rows. Cost (1) of the paper, with the tracking and input terms averaged over the
-horizon, and an exact L1 penalty on the slacks (plus a small quadratic term that keeps ``H``
-positive definite)::
+horizon, and an exact L1 penalty on the slacks (plus the same weight on their squares, which
+keeps ``H`` positive definite)::
 
     J = 1/Np sum_j |y(k+j) - r(k+j)|^2_Q + 1/Np sum_j |u(k+j)|^2_Lambda
         + sum_i |du_i|^2_Gamma + rho sum(s + s^2)
@@ -32,7 +32,9 @@ their limits, say precisely this:
   rate limits (which every command of the controller is), the QP is feasible: the moves that
   set the acceleration to zero in the first period and keep it there satisfy every input row and
   simple bound, and large enough slacks then satisfy every state row. With ``rho`` above the
-  rows' multipliers the penalty is exact: the slacks are zero whenever the limits can be kept;
+  rows' multipliers the penalty is exact: the slacks are zero whenever the rows can be met
+  without them. The hull rows are sufficient, not necessary, so a state from which every step
+  could be kept may still need a slack (:data:`HULL_POINTS` has the measured figures);
 - **acceleration rows, in every period** (exact: the accelerations are constant within a period):
   the acceleration rows over ``(a, alpha)`` (the DOF accelerations) with ``alpha = du / Ts`` in a
   move's period and ``alpha = 0`` in the held periods after it, and the roll, pitch, yaw rates
