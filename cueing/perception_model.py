@@ -27,7 +27,8 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from cueing.vestibular import CHANNELS, GRAVITY, VestibularParameters, sample_left_limit, vestibular_system
+from cueing.vestibular import CHANNELS, VestibularParameters, sample_left_limit, vestibular_system
+from platform_model.constants import GRAVITY
 
 INPUTS: tuple[str, ...] = ("a_x", "a_y", "a_z", "w_x", "w_y", "w_z")
 """Model inputs: platform accelerations [m/s^2] and Euler rates [rad/s]."""

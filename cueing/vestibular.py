@@ -29,10 +29,8 @@ import control as ct
 import numpy as np
 from scipy import signal
 
-from cueing.checks import require_positive
-
-GRAVITY = 9.81
-"""Standard gravity used throughout cuebench [m/s^2]."""
+from platform_model.checks import require_positive
+from platform_model.constants import GRAVITY
 
 CHANNELS: tuple[str, ...] = ("f_x", "f_y", "f_z", "w_x", "w_y", "w_z")
 """Stimulus / perception channels: specific force (3) then angular velocity (3)."""

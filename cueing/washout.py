@@ -37,9 +37,9 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from cueing.checks import require_positive
 from cueing.interface import CueCommand, CueReference, PlatformFeedback
-from cueing.vestibular import GRAVITY
+from platform_model.checks import require_positive
+from platform_model.constants import GRAVITY
 
 
 @dataclass(frozen=True)

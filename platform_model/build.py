@@ -12,7 +12,8 @@ before compiling, so the numbers of Table 1 are written in one place only:
 - control ranges of the surge, sway and yaw servos: their DOF's position range;
 - force ranges: ``force_margin`` times the force each actuator needs to give each DOF,
   alone, its Table 1 acceleration at neutral, from the model's joint-space mass matrix;
-- the servo transport delay (MuJoCo's actuator ``delay``), from :class:`PlantConfig`.
+- the servo transport delay (MuJoCo's actuator ``delay``), from :class:`PlantConfig`;
+- gravity, :data:`platform_model.constants.GRAVITY`.
 
 Run ``python -m platform_model.build --export FILE.xml`` to write the resolved model.
 """
@@ -27,6 +28,7 @@ import mujoco
 import numpy as np
 
 from platform_model.config import PlantConfig
+from platform_model.constants import GRAVITY
 from platform_model.kinematics import RigGeometry, RigKinematics
 from platform_model.limits import DOF_NAMES, TABLE_1, CoupledLimit, WorkspaceLimits
 from platform_model.rig import ACTUATORS, DIRECT_DOFS, DOF_JOINTS, JACK_LEGS, JACKS, RIG_XML
@@ -139,6 +141,7 @@ def build_spec(
     """
     spec = mujoco.MjSpec.from_file(str(RIG_XML))
     spec.option.timestep = config.physics_timestep_s
+    spec.option.gravity = (0.0, 0.0, -GRAVITY)
     bare = spec.compile()
     geometry = RigGeometry.from_model(bare)
     kin = RigKinematics(geometry)

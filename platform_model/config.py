@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+
+from platform_model.checks import ConfigError, require_non_negative, require_positive
 
 
 def steps_per(period_s: float, step_s: float, what: str) -> int:
@@ -26,7 +27,7 @@ def steps_per(period_s: float, step_s: float, what: str) -> int:
     ratio = period_s / step_s
     n = round(ratio)
     if n < 0 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
-        raise ValueError(f"{what} ({period_s} s) must be an integer multiple of {step_s} s")
+        raise ConfigError(f"{what} ({period_s} s) must be an integer multiple of {step_s} s")
     return n
 
 
@@ -71,18 +72,12 @@ class PlantConfig:
     feedforward: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("physics_timestep_s", "control_period_s", "force_margin"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"PlantConfig.{name} must be finite and > 0, got {value!r}")
-        for name in ("transport_delay_s", "stroke_margin_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"PlantConfig.{name} must be finite and >= 0, got {value!r}")
+        require_positive(self, "physics_timestep_s", "control_period_s", "force_margin")
+        require_non_negative(self, "transport_delay_s", "stroke_margin_m")
         if self.force_margin < 1.0:
-            raise ValueError("PlantConfig.force_margin must be >= 1 (it scales the Table 1 forces)")
+            raise ConfigError("PlantConfig.force_margin must be >= 1 (it scales the Table 1 forces)")
         if self.control_period_s < self.physics_timestep_s:
-            raise ValueError("PlantConfig.control_period_s must not be shorter than the physics step")
+            raise ConfigError("PlantConfig.control_period_s must not be shorter than the physics step")
         self.substeps  # noqa: B018 - validates the integer ratio
         self.delay_steps  # noqa: B018
 

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from platform_model.checks import ConfigError, require_positive
+
 DOF_NAMES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
 """Names of the six degrees of freedom, in the order of every pose vector."""
 
@@ -54,10 +56,7 @@ class DofLimit:
     acceleration: float
 
     def __post_init__(self) -> None:
-        for field_name in ("position", "velocity", "acceleration"):
-            value = getattr(self, field_name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"DofLimit.{field_name} must be finite and > 0, got {value!r}")
+        require_positive(self, "position", "velocity", "acceleration")
 
 
 @dataclass(frozen=True)
@@ -172,11 +171,11 @@ class CoupledLimit:
     def __post_init__(self) -> None:
         rows = len(self.names)
         if len(self.matrix) != rows or len(self.bound) != rows:
-            raise ValueError("CoupledLimit needs one matrix row and one bound per name")
+            raise ConfigError("CoupledLimit needs one matrix row and one bound per name")
         if any(len(row) != len(DOF_NAMES) for row in self.matrix):
-            raise ValueError(f"each CoupledLimit row needs {len(DOF_NAMES)} entries (one per DOF)")
+            raise ConfigError(f"each CoupledLimit row needs {len(DOF_NAMES)} entries (one per DOF)")
         if not all(math.isfinite(b) and b > 0.0 for b in self.bound):
-            raise ValueError("CoupledLimit bounds must be finite and > 0")
+            raise ConfigError("CoupledLimit bounds must be finite and > 0")
 
     @property
     def matrix_array(self) -> np.ndarray:

@@ -36,7 +36,7 @@
        which adds h kv to the mass in the velocity update (+18 % on the surge carriage) while
        qacc stays M^-1 f, so every measured acceleration read 18 % high in steady state.
        Contacts are not needed by the mechanism and are disabled; joint limits stay active. -->
-  <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81">
+  <option timestep="0.001" integrator="Euler">
     <flag contact="disable"/>
   </option>
 

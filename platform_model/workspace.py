@@ -3,7 +3,7 @@
 This is the last line of defence inside the plant (the servos never receive a target
 outside the joint ranges or jack strokes). Rate and acceleration limiting, and the
 fault handling, belong to the safety envelope in front of the plant
-(:mod:`scenarios.envelope`).
+(:mod:`platform_model.envelope`).
 """
 
 from __future__ import annotations

@@ -1,13 +1,20 @@
-"""Errors that a user can act on: they name the file, the column, the row and the fix."""
+"""Errors that a user can act on: they name the file, the column, the row and the fix.
+
+:class:`InputError` is a :class:`~platform_model.checks.ConfigError` (the error of every
+configuration field check, in every package), so ``except ConfigError`` catches both a bad
+value in a dataclass built in Python and a bad entry in a scenario file.
+"""
 
 from __future__ import annotations
+
+from platform_model.checks import ConfigError
 
 
 class CuebenchError(Exception):
     """Base class of the errors the command line reports without a traceback."""
 
 
-class InputError(CuebenchError):
+class InputError(CuebenchError, ConfigError):
     """Bad input data or configuration.
 
     Parameters

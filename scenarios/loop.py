@@ -31,13 +31,19 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from cueing.interface import CueCommand, CueingAlgorithm, CueReference, PlatformFeedback, StepStatus
+from cueing.interface import (
+    CueCommand,
+    CueingAlgorithm,
+    CueReference,
+    PlatformFeedback,
+    StepStatus,
+)
 from cueing.vestibular import VestibularParameters
+from platform_model.envelope import EnvelopeOutput, SafetyEnvelope
 from platform_model.limits import ReferenceWorkspace
 from platform_model.plant import PlatformPlant
 from platform_model.reference_point import ReferencePoint
 from platform_model.workspace import ClampReport
-from scenarios.envelope import EnvelopeOutput, SafetyEnvelope
 from scenarios.scenario import Scenario
 from scenarios.sources.lap import LapFile
 from scenarios.sources.validation import check_motion

@@ -15,7 +15,7 @@ A scenario file has these tables (all optional but ``[source]``)::
     [algorithm.mpc]              # cueing.mpc.config.MpcConfig (nested: weights, vestibular)
     [algorithm.washout]          # cueing.washout.WashoutConfig
     [plant]                      # platform_model.config.PlantConfig
-    [envelope]                   # scenarios.envelope.EnvelopeConfig
+    [envelope]                   # platform_model.envelope.EnvelopeConfig
     [output]                     # record = true (write run.rrd)
 
 The shipped library is ``scenarios/library/*.toml``; ``--set key.sub=value`` overrides any
@@ -36,9 +36,9 @@ from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import BACKENDS, available_backends
 from cueing.washout import ClassicalWashout, WashoutConfig
 from platform_model.config import PlantConfig
+from platform_model.envelope import EnvelopeConfig
 from platform_model.limits import ReferenceWorkspace
 from scenarios.config_io import apply_overrides, from_dict, load_toml, to_dict
-from scenarios.envelope import EnvelopeConfig
 from scenarios.errors import InputError
 from scenarios.sources.lap import LapFile
 from scenarios.sources.synthetic import SYNTHETIC

@@ -19,7 +19,7 @@ import numpy as np
 
 from cueing.interface import CueReference
 from cueing.vestibular import CHANNELS, REST_STIMULUS, VestibularParameters, perceive
-from scenarios.errors import InputError
+from platform_model.checks import ConfigError
 from scenarios.sources.motion import VehicleMotion
 
 
@@ -42,9 +42,9 @@ class CueScaling:
 
     def __post_init__(self) -> None:
         if len(self.gain) != len(CHANNELS) or not all(math.isfinite(g) and 0.0 <= g <= 10.0 for g in self.gain):
-            raise InputError(f"scaling.gain needs {len(CHANNELS)} factors in [0, 10], got {self.gain!r}")
+            raise ConfigError(f"CueScaling.gain needs {len(CHANNELS)} factors in [0, 10], got {self.gain!r}")
         if self.limit is not None and (len(self.limit) != len(CHANNELS) or not all(v > 0 for v in self.limit)):
-            raise InputError(f"scaling.limit needs {len(CHANNELS)} positive limits, got {self.limit!r}")
+            raise ConfigError(f"CueScaling.limit needs {len(CHANNELS)} positive limits, got {self.limit!r}")
 
     def apply(self, stimulus: np.ndarray) -> np.ndarray:
         """Scale an (N, 6) stimulus about rest."""

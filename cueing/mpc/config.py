@@ -7,12 +7,13 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from cueing.vestibular import VestibularParameters
+from platform_model.checks import ConfigError, require_fraction, require_non_negative, require_positive
 
 
 def _check_weights(owner: object, name: str, length: int) -> None:
     values = getattr(owner, name)
     if len(values) != length or not all(math.isfinite(v) and v >= 0.0 for v in values):
-        raise ValueError(f"{type(owner).__name__}.{name} needs {length} finite weights >= 0, got {values!r}")
+        raise ConfigError(f"{type(owner).__name__}.{name} needs {length} finite weights >= 0, got {values!r}")
 
 
 @dataclass(frozen=True)
@@ -50,7 +51,7 @@ class MpcWeights:
         for name, length in (("perceived", 6), ("position", 6), ("velocity", 3), ("input", 6), ("input_rate", 6)):
             _check_weights(self, name, length)
         if not all(v > 0.0 for v in self.input_rate):
-            raise ValueError("MpcWeights.input_rate must be > 0 for every input (it keeps H positive definite)")
+            raise ConfigError("MpcWeights.input_rate must be > 0 for every input (it keeps H positive definite)")
 
 
 @dataclass(frozen=True)
@@ -120,28 +121,23 @@ class MpcConfig:
     time_budget_s: float | None = None
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.control_period_s) and self.control_period_s > 0):
-            raise ValueError("MpcConfig.control_period_s must be > 0")
+        require_positive(self, "control_period_s", "slack_weight")
+        require_fraction(self, "limit_margin")
+        require_non_negative(self, "feedback_time_constant_s")
         if self.prediction_horizon < 2:
-            raise ValueError("MpcConfig.prediction_horizon must be >= 2")
+            raise ConfigError("MpcConfig.prediction_horizon must be >= 2")
         if not 1 <= self.control_moves < self.prediction_horizon:
-            raise ValueError("MpcConfig.control_moves must be in [1, prediction_horizon)")
+            raise ConfigError("MpcConfig.control_moves must be in [1, prediction_horizon)")
         if self.move_spacing not in ("consecutive", "geometric"):
-            raise ValueError("MpcConfig.move_spacing must be 'consecutive' or 'geometric'")
+            raise ConfigError("MpcConfig.move_spacing must be 'consecutive' or 'geometric'")
         if not 1 <= self.constrained_steps <= self.prediction_horizon:
-            raise ValueError("MpcConfig.constrained_steps must be in [1, prediction_horizon]")
-        if not 0.0 < self.limit_margin <= 1.0:
-            raise ValueError("MpcConfig.limit_margin must be in (0, 1]")
+            raise ConfigError("MpcConfig.constrained_steps must be in [1, prediction_horizon]")
         if self.tilt_rate_limit_deg_s is not None and not self.tilt_rate_limit_deg_s > 0:
-            raise ValueError("MpcConfig.tilt_rate_limit_deg_s must be > 0 or None")
+            raise ConfigError("MpcConfig.tilt_rate_limit_deg_s must be > 0 or None")
         if not (math.isfinite(self.platform_delay_s) and 0 <= self.platform_delay_s <= 1.0):
-            raise ValueError("MpcConfig.platform_delay_s must be in [0, 1] s")
-        if not (math.isfinite(self.feedback_time_constant_s) and self.feedback_time_constant_s >= 0):
-            raise ValueError("MpcConfig.feedback_time_constant_s must be >= 0")
-        if not self.slack_weight > 0:
-            raise ValueError("MpcConfig.slack_weight must be > 0")
+            raise ConfigError("MpcConfig.platform_delay_s must be in [0, 1] s")
         if self.time_budget_s is not None and not self.time_budget_s > 0:
-            raise ValueError("MpcConfig.time_budget_s must be > 0 or None")
+            raise ConfigError("MpcConfig.time_budget_s must be > 0 or None")
 
     @property
     def delay_steps(self) -> int:

@@ -1,6 +1,7 @@
 """The ``cuebench`` command: run scenarios, list them, compare algorithms, benchmark.
 
-Errors in the input (files, scenario keys) are printed as one clear message and exit with
+Errors in the input (files, scenario keys, configuration values: :class:`InputError` and
+:class:`~platform_model.checks.ConfigError`) are printed as one clear message and exit with
 status 2; other failures exit with status 1. A traceback is shown only with ``--debug``.
 """
 
@@ -15,8 +16,9 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from scenarios.errors import CuebenchError
+from platform_model.checks import ConfigError
 from scenarios.apps.run import RunResult, run_scenario
+from scenarios.errors import CuebenchError
 from scenarios.scenario import library, load_scenario
 
 console = Console(stderr=True)
@@ -141,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except CuebenchError as exc:
+    except (CuebenchError, ConfigError) as exc:
         if args.debug:
             raise
         console.print(f"[red]error:[/red] {exc}")

@@ -22,9 +22,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 
-from cueing.vestibular import CHANNELS, GRAVITY, REST_STIMULUS, perceive  # noqa: E402
+from cueing.vestibular import CHANNELS, REST_STIMULUS, perceive  # noqa: E402
+from platform_model.constants import GRAVITY  # noqa: E402
 from platform_model.limits import DOF_NAMES  # noqa: E402
-from scenarios.apps.run import RunResult  # noqa: E402
+from scenarios.outputs.result import RunResult  # noqa: E402
 from scenarios.outputs.trace import read_column  # noqa: E402
 
 

@@ -8,7 +8,8 @@ from typing import Protocol
 import numpy as np
 from scipy import signal
 
-from cueing.vestibular import CHANNELS, GRAVITY
+from cueing.vestibular import CHANNELS
+from platform_model.constants import GRAVITY
 
 
 @dataclass(frozen=True)

@@ -10,24 +10,21 @@ kinematically consistent (lateral acceleration = speed x yaw rate); the random m
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal
 
 from cueing.vestibular import CHANNELS, REST_STIMULUS
+from platform_model.checks import require_finite, require_positive
 from scenarios.errors import InputError
 from scenarios.sources.motion import VehicleMotion, from_stimulus
 from scenarios.sources.validation import MAX_ACCELERATION, MAX_ANGULAR_VELOCITY
 
 
 def _check(owner: object, positive: tuple[str, ...] = (), finite: tuple[str, ...] = ()) -> None:
-    for name in positive + finite:
-        value = getattr(owner, name)
-        if not math.isfinite(value) or (name in positive and value <= 0):
-            need = "> 0" if name in positive else "finite"
-            raise InputError(f"{type(owner).__name__}.{name} must be {need}, got {value!r}")
+    require_positive(owner, *positive)
+    require_finite(owner, *finite)
     channel = getattr(owner, "channel", None)
     if channel is not None and channel not in CHANNELS:
         raise InputError(f"{type(owner).__name__}.channel must be one of {CHANNELS}, got {channel!r}")

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from platform_model.constants import GRAVITY
 from scenarios.errors import InputError
 
 GAP_FACTOR = 3.0
@@ -88,7 +89,7 @@ def check_acceleration(values: np.ndarray, source: str, column: str, lines: list
     k = int(np.argmax(np.abs(values)))
     if abs(values[k]) > MAX_ACCELERATION:
         raise InputError(
-            f"acceleration of {values[k]:.1f} m/s^2 ({values[k] / 9.81:.0f} g) is beyond any car",
+            f"acceleration of {values[k]:.1f} m/s^2 ({values[k] / GRAVITY:.0f} g) is beyond any car",
             source=source, column=column, row=lines[k],
             fix="check the unit of this column (m/s^2, g, or mm/s^2?) in the column map",
         )
@@ -113,9 +114,9 @@ def check_gravity_axis(f_z: np.ndarray, source: str, column: str) -> None:
             f"vertical specific force averages {mean:.2f} m/s^2: this looks like g, not m/s^2",
             source=source, column=column, fix="set unit = 'g' for the acceleration columns",
         )
-    if abs(mean - 9.81) > 3.0:
+    if abs(mean - GRAVITY) > 3.0:
         raise InputError(
-            f"vertical specific force averages {mean:.2f} m/s^2, not about +9.81",
+            f"vertical specific force averages {mean:.2f} m/s^2, not about +{GRAVITY}",
             source=source, column=column,
             fix="check gravity_included, the unit, and the sign of the vertical axis (z must point up)",
         )
@@ -150,7 +151,7 @@ def check_motion(time_s: np.ndarray, specific_force: np.ndarray, angular_velocit
             raise InputError(f"{name} is not finite at sample {int(bad[0])} (t = {float(time_s[bad[0]]) if np.isfinite(time_s[bad[0]]) else 'nan'})", source=source, fix="check the source's parameters")
     if len(time_s) < 2 or np.any(np.diff(time_s) <= 0):
         raise InputError("the time axis does not increase strictly", source=source)
-    relative = np.asarray(specific_force) - np.array([0.0, 0.0, 9.81])
+    relative = np.asarray(specific_force) - np.array([0.0, 0.0, GRAVITY])
     for i, axis in enumerate("xyz"):
         k = int(np.argmax(np.abs(relative[:, i])))
         if abs(relative[k, i]) > MAX_ACCELERATION:

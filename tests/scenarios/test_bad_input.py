@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from platform_model.checks import ConfigError
 from scenarios.errors import InputError
 from scenarios.apps.run import run_scenario
 from scenarios.scenario import Scenario
@@ -151,7 +152,7 @@ def test_absurd_synthetic_source_is_refused(tmp_path):
     scenario = Scenario(name="absurd", description="", source=Step(amplitude=2000.0, duration_s=2.0), record=False)
     with pytest.raises(InputError, match="beyond any car"):
         run_scenario(scenario, tmp_path)
-    with pytest.raises(InputError, match="duration_s must be > 0"):
+    with pytest.raises(ConfigError, match="duration_s must be finite and > 0"):
         Step(duration_s=-1.0)
 
 

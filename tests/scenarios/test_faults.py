@@ -12,7 +12,7 @@ from cueing.mpc.config import MpcConfig
 from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import DaqpActiveSet, QPStatus
 from platform_model.limits import DOF_NAMES, TABLE_1
-from scenarios.envelope import EnvelopeConfig
+from platform_model.envelope import EnvelopeConfig
 from scenarios.apps.run import run_scenario
 from scenarios.scenario import load_scenario
 

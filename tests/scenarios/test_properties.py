@@ -18,7 +18,7 @@ from cueing.interface import CueCommand, PlatformFeedback, StepStatus
 from cueing.mpc.config import MpcConfig, MpcWeights
 from cueing.washout import RotationalChannel, TiltChannel, TranslationalChannel, WashoutConfig
 from platform_model.limits import DOF_NAMES, TABLE_1
-from scenarios.envelope import EnvelopeConfig
+from platform_model.envelope import EnvelopeConfig
 from scenarios.apps.run import run_scenario
 from scenarios.scenario import MpcSpec, Scenario, WashoutSpec
 from scenarios.sources.synthetic import RandomMotion
@@ -89,7 +89,7 @@ def washout_tunings(draw) -> WashoutSpec:
 
 
 def envelopes() -> st.SearchStrategy[EnvelopeConfig]:
-    """Envelope fractions over the range it guarantees (scenarios/envelope.py): positions
+    """Envelope fractions over the range it guarantees (platform_model/envelope.py): positions
     up to 0.99 (the end stops are at 1), velocities up to 1, accelerations up to 0.85."""
     return st.builds(
         EnvelopeConfig,

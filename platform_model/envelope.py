@@ -52,10 +52,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from platform_model.checks import require_fraction, require_positive
 from platform_model.limits import DOF_NAMES, CoupledLimit, DofLimit, WorkspaceLimits
 from platform_model.workspace import WorkspaceClamp
-from scenarios.errors import InputError
-
 
 _BRAKING_SHARE = 0.85
 """Share of the acceleration limit planned for braking before the end of a range [-]."""
@@ -131,12 +130,8 @@ class EnvelopeConfig:
     hold_fault_s: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("position_fraction", "velocity_fraction", "acceleration_fraction", "return_fraction"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and 0.0 < value <= 1.0):
-                raise InputError(f"envelope.{name} must be in (0, 1], got {value!r}")
-        if not (math.isfinite(self.hold_fault_s) and self.hold_fault_s > 0):
-            raise InputError(f"envelope.hold_fault_s must be > 0, got {self.hold_fault_s!r}")
+        require_fraction(self, "position_fraction", "velocity_fraction", "acceleration_fraction", "return_fraction")
+        require_positive(self, "hold_fault_s")
 
     def limits(self, table: WorkspaceLimits) -> WorkspaceLimits:
         """The limits the envelope enforces: ``table`` times the three fractions."""

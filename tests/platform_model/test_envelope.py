@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 
 from platform_model.build import build_model
+from platform_model.checks import ConfigError
+from platform_model.envelope import EnvelopeConfig, SafetyEnvelope
 from platform_model.kinematics import RigKinematics
 from platform_model.limits import TABLE_1
 from platform_model.workspace import WorkspaceClamp
-from scenarios.envelope import EnvelopeConfig, SafetyEnvelope
-from scenarios.errors import InputError
 
 T = 0.01
 
@@ -130,7 +130,7 @@ def test_an_unreachable_combination_is_braked_at_the_strokes(clamp):
 
 
 def test_config_is_checked():
-    with pytest.raises(InputError):
+    with pytest.raises(ConfigError):
         EnvelopeConfig(velocity_fraction=1.5)
-    with pytest.raises(InputError):
+    with pytest.raises(ConfigError):
         EnvelopeConfig(hold_fault_s=0.0)
