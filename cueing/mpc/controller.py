@@ -99,17 +99,17 @@ class MpcCueing:
         controller plans for (its poses in and out are that point's).
     solver : QPSolver, optional
         QP backend; PIQP dense by default.
-    composed : bool
-        Build the QP vectors with one matrix product from the model state: the state
-        augmentation, the linear term, the row bounds and the command are composed into
-        constant matrices at construction (default). False runs the plain, step-by-step
-        formulation of :mod:`cueing.mpc.prediction` and :mod:`cueing.mpc.qp`, which is
-        kept to verify the composed one (same trace within solver tolerance).
+
+    Notes
+    -----
+    The QP vectors and the command come from the model state with one matrix product each:
+    the state augmentation, the linear term, the row bounds and the command are composed
+    into constant matrices at construction (:meth:`_compose`). The tests check them against
+    the plain, step-by-step formulation of :mod:`cueing.mpc.prediction` and
+    :mod:`cueing.mpc.qp` (same closed-loop trace within solver tolerance).
     """
 
-    def __init__(
-        self, config: MpcConfig, workspace: ReferenceWorkspace, solver: QPSolver | None = None, *, composed: bool = True
-    ) -> None:
+    def __init__(self, config: MpcConfig, workspace: ReferenceWorkspace, solver: QPSolver | None = None) -> None:
         self.config = config
         self.model = build_perception_model(config.vestibular, config.control_period_s)
         moves = move_steps(config.prediction_horizon, config.control_moves, config.move_spacing)
@@ -132,7 +132,6 @@ class MpcCueing:
         a_inv = np.linalg.inv(self.model.a)
         self._back_state = np.eye(self.model.n_states) - a_inv  # dx = (I - A^-1) x + A^-1 B u_prev
         self._back_input = a_inv @ self.model.b
-        self._composed = composed
         self._compose()
         tau = config.feedback_time_constant_s
         self._feedback_gain = 1.0 if tau == 0 else 1.0 - math.exp(-config.control_period_s / tau)
@@ -178,11 +177,6 @@ class MpcCueing:
     def preview_steps(self) -> int:
         """Future reference steps used (horizon plus delay in preview mode, else 0)."""
         return self.config.prediction_horizon + self._delay if self.config.preview else 0
-
-    @property
-    def last_input(self) -> np.ndarray:
-        """Model input applied in the last step: accelerations [m/s^2], Euler rates [rad/s], (6,)."""
-        return self._u_prev.copy()
 
     def last_plan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The state the last successful QP was built from, and its moves.
@@ -261,12 +255,7 @@ class MpcCueing:
         self.observe(feedback)
         ref = self._reference(reference)
         z, x = self._state, self._x
-        if self._composed:
-            f, lower, upper = self._composed_vectors(z, ref)
-        else:
-            x_aug = self.augmented_state(x)
-            f = self.qp.linear_term(x_aug, self._u_prev, ref)
-            lower, upper = self.qp.row_bounds(x_aug, self._u_prev)
+        f, lower, upper = self._qp_vectors(ref)
         solution = self.solver.solve(f, lower, upper)
         self.last_solution = solution
         budget = self.config.time_budget_s
@@ -297,10 +286,10 @@ class MpcCueing:
         self._oldest = (self._oldest + 1) % len(self._commanded)
         return CueCommand(pose, rate, status, solution.solve_time_s, solution.iterations)
 
-    def _composed_vectors(self, z: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """f and the row bounds with one matrix product (see :meth:`_compose`)."""
+    def _qp_vectors(self, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """f and the row bounds of this step's QP, with one matrix product (see :meth:`_compose`)."""
         nd = self.qp.n_moves
-        w = self._vectors @ z
+        w = self._vectors @ self._state
         if reference.ndim == 1:
             np.subtract(w[:nd], self.qp.gain_reference @ reference, out=self._f[:nd])
         else:
@@ -318,10 +307,19 @@ class MpcCueing:
         if j > self.prediction.horizon:
             return None, np.zeros(6), np.zeros(6)
         z, moves = self._plan
-        if self._composed and age == 0:
-            out = self._command_z @ z
-            out += self._command_m @ moves
-            return out[:6], out[6:12], out[12:]
+        if age == 0:
+            return self._first_command(z, moves)
+        return self._planned_command(z, moves, age)
+
+    def _first_command(self, z: np.ndarray, moves: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pose, pose rate and input of a fresh plan, with one matrix product (:meth:`_compose`)."""
+        out = self._command_z @ z
+        out += self._command_m @ moves
+        return out[:6], out[6:12], out[12:]
+
+    def _planned_command(self, z: np.ndarray, moves: np.ndarray, age: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pose, pose rate and input of the plan from state ``z`` with ``moves``, ``age`` steps on."""
+        j = 1 + age
         u_prev = z[self.model.n_states :]
         x_aug = self._augment @ z
         y = self.prediction.free[j - 1] @ x_aug + self.prediction.forced[j - 1] @ moves

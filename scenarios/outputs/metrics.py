@@ -28,7 +28,7 @@ from scipy import signal
 
 from cueing.vestibular import CHANNELS
 from platform_model.limits import DOF_NAMES, WorkspaceLimits
-from scenarios.outputs.trace import COLUMN_INDEX, read_column
+from scenarios.outputs.trace import read_column
 
 VIOLATION_TOLERANCE = 0.005
 """Relative excess over a Table 1 limit that counts as a violation (servo compliance) [-]."""
@@ -227,11 +227,6 @@ def compute_metrics(
 def metrics_from_trace(path: str | Path, limits: WorkspaceLimits, period_s: float, **kwargs) -> RunMetrics:
     """:func:`compute_metrics` on a ``trace.parquet`` file, read column by column."""
     return compute_metrics(lambda name: read_column(path, name), limits, period_s, **kwargs)
-
-
-def rows_column(rows: np.ndarray) -> Callable[[str], np.ndarray]:
-    """A column getter over in-memory trace rows (n, columns)."""
-    return lambda name: rows[:, COLUMN_INDEX[name]]
 
 
 def is_finite(metrics: RunMetrics) -> bool:

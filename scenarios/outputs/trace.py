@@ -187,11 +187,6 @@ class TraceWriter:
         self._writer.close()
 
 
-def read_trace(path: str | Path) -> pa.Table:
-    """Read a ``trace.parquet`` back as a pyarrow table."""
-    return pq.read_table(path)
-
-
 def read_column(path: str | Path, name: str) -> np.ndarray:
     """Read one column of a ``trace.parquet`` (without loading the others)."""
     return pq.ParquetFile(path).read(columns=[name]).column(0).to_numpy()

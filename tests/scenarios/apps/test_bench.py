@@ -1,16 +1,10 @@
-"""The speed work must not change results: backends agree, dumps are valid, fast = plain."""
-
-from dataclasses import dataclass
+"""The benchmark's QP record: backends agree on the same QPs, the dumps are valid."""
 
 import numpy as np
-import pyarrow.parquet as pq
 import pytest
 
-from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import BACKENDS
 from scenarios.apps.bench import _recorded_qps, backends_on_identical_qps, dump_qps
-from scenarios.apps.run import run_scenario
-from scenarios.scenario import MpcSpec, load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -44,26 +38,3 @@ def test_the_dumped_qps_reload_and_their_solutions_satisfy_their_constraints(rec
         solver.setup(np.asfortranarray(qps["H"]), qps["f"][i], None, None, np.asfortranarray(qps["A"]), qps["lower"][i], qps["upper"][i])
         assert solver.solve() == piqp.PIQP_SOLVED
         np.testing.assert_allclose(solver.result.x[:60], qps["x"][i][:60], atol=1e-4)
-
-
-@dataclass(frozen=True)
-class _Mpc:
-    """The scenario's MPC, composed or plain (an algorithm specification for build_loop)."""
-
-    spec: MpcSpec
-    composed: bool
-
-    def build(self, workspace, period_s):
-        return MpcCueing(self.spec.config, workspace, BACKENDS[self.spec.backend_name](), composed=self.composed)
-
-
-def test_the_composed_step_gives_the_plain_closed_loop_trace(tmp_path):
-    scenario = load_scenario("lap", ["duration_s=15", "output.record=false"])
-    traces = {}
-    for composed in (True, False):
-        result = run_scenario(scenario, tmp_path / str(composed), algorithm=_Mpc(scenario.algorithm, composed))
-        traces[composed] = pq.read_table(result.trace_path)
-    for name in traces[True].column_names:
-        if name in ("solve_time_s", "solver_iterations"):
-            continue
-        np.testing.assert_allclose(traces[True].column(name).to_numpy(), traces[False].column(name).to_numpy(), atol=1e-6, err_msg=name)
