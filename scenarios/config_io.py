@@ -1,4 +1,11 @@
-"""Typed configuration from TOML: nested dataclasses, clear errors, ``--set`` overrides."""
+"""Typed configuration from TOML: nested dataclasses, clear errors, ``--set`` overrides.
+
+One generic loader, :func:`from_dict`, and its inverse, :func:`to_dict`: a TOML table is a
+dataclass, its keys are the field names, nested tables are nested dataclasses. A field made
+with :func:`typed_field` holds one of several classes; its table names the class in
+``type`` (``[source] type = "lap"``), and :func:`to_dict` writes that name back, so
+``from_dict(cls, to_dict(obj)) == obj``.
+"""
 
 from __future__ import annotations
 
@@ -61,6 +68,34 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
                 raise InputError(f"--set {key}: '{part}' is a value, not a table")
         node[parts[-1]] = parse_value(text.strip())
     return out
+
+
+TYPE_KEY = "type"
+"""The key of a typed table that names its class."""
+
+
+def typed_field(types: dict[str, type], **kwargs: Any) -> Any:
+    """A dataclass field that holds an instance of one of ``types`` (name -> class), read from a
+    table whose ``type`` key names the class; without ``type``, the class of the default."""
+    return dataclasses.field(metadata={"types": types}, **kwargs)
+
+
+def type_name(types: dict[str, type], obj: Any) -> str:
+    """The name of ``obj``'s class in ``types`` (its class name when it is not registered)."""
+    return next((name for name, cls in types.items() if type(obj) is cls), type(obj).__name__)
+
+
+def _typed(f: dataclasses.Field, value: Any, where: str) -> Any:
+    types = f.metadata["types"]
+    if not isinstance(value, dict):
+        raise InputError(f"{where}: expected a table, got {value!r}")
+    table = dict(value)
+    kind = table.pop(TYPE_KEY, None)
+    if kind is None and f.default_factory is not dataclasses.MISSING:
+        kind = type_name(types, f.default_factory())
+    if kind not in types:
+        raise InputError(f"{where}.{TYPE_KEY} must be one of {', '.join(types)}, got {kind!r}")
+    return from_dict(types[kind], table, where)
 
 
 def _convert(hint: Any, value: Any, where: str) -> Any:
@@ -129,15 +164,22 @@ def from_dict(cls: type, data: dict[str, Any], where: str = "") -> Any:
         The instance.
     """
     hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls) if f.init and not f.name.startswith("_")]
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init and not f.name.startswith("_")}
+    names = list(fields)
     kwargs = {}
     for key, value in data.items():
         path = f"{where}.{key}" if where else key
-        if key not in names:
+        if key not in fields:
             close = difflib.get_close_matches(key, names, n=2)
             fix = f"did you mean {' or '.join(close)}?" if close else f"known keys: {', '.join(names)}"
             raise InputError(f"unknown key '{path}'", fix=fix)
-        kwargs[key] = _convert(hints[key], value, path)
+        typed = "types" in fields[key].metadata
+        kwargs[key] = _typed(fields[key], value, path) if typed else _convert(hints[key], value, path)
+    for name, f in fields.items():
+        if name not in kwargs and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            types = f.metadata.get("types")
+            fix = f"add [{name}] with {TYPE_KEY} = one of {', '.join(types)}" if types else None
+            raise InputError(f"{where or cls.__name__} has no [{name}] table" if types else f"{where}: missing '{name}'", fix=fix)
     try:
         return cls(**kwargs)
     except InputError:
@@ -147,9 +189,17 @@ def from_dict(cls: type, data: dict[str, Any], where: str = "") -> Any:
 
 
 def to_dict(obj: Any) -> Any:
-    """A dataclass (nested) as plain dicts and lists, for TOML-like dumps and metrics.json."""
+    """A dataclass (nested) as plain dicts and lists in the TOML layout (the inverse of
+    :func:`from_dict`; ``None`` stays ``None``), for dumps, overrides and metrics.json."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj) if not f.name.startswith("_")}
+        out = {}
+        for f in dataclasses.fields(obj):
+            if f.name.startswith("_"):
+                continue
+            value = getattr(obj, f.name)
+            types = f.metadata.get("types")
+            out[f.name] = {TYPE_KEY: type_name(types, value), **to_dict(value)} if types else to_dict(value)
+        return out
     if isinstance(obj, (list, tuple)):
         return [to_dict(v) for v in obj]
     return obj

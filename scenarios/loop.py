@@ -77,7 +77,11 @@ class Plant(Protocol):
 
 @runtime_checkable
 class AlgorithmSpec(Protocol):
-    """A specification that builds a cueing algorithm for a workspace (``MpcSpec``, ``WashoutSpec``)."""
+    """A specification that builds a cueing algorithm for a workspace (``MpcSpec``, ``WashoutSpec``).
+
+    As the scenario's ``algorithm``, its ``reference_point`` (``"eye"`` or ``"pivot"``) says
+    which point it plans; a specification without one plans the eye.
+    """
 
     def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
         """The algorithm, planning inside ``workspace`` (reference-point coordinates)."""
@@ -291,7 +295,8 @@ def build_loop(
     notes: tuple[str, ...] = ()
     if targets is None:
         targets, notes = scenario_targets(scenario, period)
-    offset = plant.design.geometry.eye if scenario.reference_point == "eye" else np.zeros(3)
+    planned_point = getattr(scenario.algorithm, "reference_point", "eye")  # a spec of your own may not say
+    offset = plant.design.geometry.eye if planned_point == "eye" else np.zeros(3)
     reference_point = ReferencePoint(offset)
     chosen = scenario.algorithm if algorithm is None else algorithm
     if isinstance(chosen, AlgorithmSpec):

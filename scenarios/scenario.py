@@ -11,12 +11,15 @@ A scenario file has these tables (all optional but ``[source]``)::
     path = ""                    # lap: empty = the embedded default lap
 
     [scaling]                    # scenarios.targets.CueScaling
-    [algorithm]                  # type = mpc | washout; reference_point = eye | pivot
+    [algorithm]                  # type = mpc (MpcSpec: backend, reference_point) | washout (WashoutSpec)
     [algorithm.mpc]              # cueing.mpc.config.MpcConfig (nested: weights, vestibular)
-    [algorithm.washout]          # cueing.washout.WashoutConfig
+    [algorithm.washout]          # cueing.washout.WashoutConfig (with type = washout)
     [plant]                      # platform_model.config.PlantConfig
     [envelope]                   # platform_model.envelope.EnvelopeConfig
-    [output]                     # record = true (write run.rrd)
+    [output]                     # OutputSettings: record = true (write run.rrd)
+
+Each table is the dataclass named beside it, key for key (:func:`scenarios.config_io.from_dict`
+loads it; :meth:`Scenario.summary` writes the same layout back).
 
 The shipped library is ``scenarios/library/*.toml``; ``--set key.sub=value`` overrides any
 entry on the command line.
@@ -24,7 +27,6 @@ entry on the command line.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -38,7 +40,8 @@ from cueing.washout import ClassicalWashout, WashoutConfig
 from platform_model.config import PlantConfig
 from platform_model.envelope import EnvelopeConfig
 from platform_model.limits import ReferenceWorkspace
-from scenarios.config_io import apply_overrides, from_dict, load_toml, to_dict
+from platform_model.checks import require_positive
+from scenarios.config_io import apply_overrides, from_dict, load_toml, to_dict, typed_field
 from scenarios.errors import InputError
 from scenarios.sources.lap import LapFile
 from scenarios.sources.synthetic import SYNTHETIC
@@ -53,19 +56,28 @@ SOURCES: dict[str, type] = {"lap": LapFile, **SYNTHETIC}
 
 @dataclass(frozen=True)
 class MpcSpec:
-    """The MPC cueing algorithm with its QP backend.
+    """The MPC cueing algorithm with its QP backend (``[algorithm] type = "mpc"``).
 
     Parameters
     ----------
-    config : MpcConfig
-        The controller's settings.
+    mpc : MpcConfig
+        The controller's settings (``[algorithm.mpc]``).
     backend : {"auto", "piqp", "daqp"}
         QP backend; ``auto`` takes DAQP (warm-started active set) when the ``daqp`` extra
         is installed, else PIQP (dense interior point, always installed).
+    reference_point : {"eye", "pivot"}
+        The point whose motion the algorithm plans: the driver's eye (default) or the
+        pivot of the tilt column.
     """
 
-    config: MpcConfig = field(default_factory=MpcConfig)
+    mpc: MpcConfig = field(default_factory=MpcConfig)
     backend: Literal["auto", "piqp", "daqp"] = "auto"
+    reference_point: Literal["eye", "pivot"] = field(default="eye", kw_only=True)
+
+    @property
+    def config(self) -> MpcConfig:
+        """The algorithm's configuration (every specification has one)."""
+        return self.mpc
 
     @property
     def backend_name(self) -> str:
@@ -76,30 +88,39 @@ class MpcSpec:
 
     def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
         """The controller for this workspace."""
-        if abs(self.config.control_period_s - period_s) > 1e-12:
-            raise InputError(f"algorithm.mpc.control_period_s ({self.config.control_period_s}) differs from the plant's ({period_s})")
+        if abs(self.mpc.control_period_s - period_s) > 1e-12:
+            raise InputError(f"algorithm.mpc.control_period_s ({self.mpc.control_period_s}) differs from the plant's ({period_s})")
         try:
             solver = BACKENDS[self.backend_name]()
         except ImportError:
-            raise InputError(f"QP backend '{self.backend_name}' is not installed", fix="pip install 'cuebench[daqp]', or set algorithm.backend = 'piqp'") from None
-        return MpcCueing(self.config, workspace, solver)
+            fix = "pip install 'cuebench[daqp]', or set algorithm.backend = 'piqp'"
+            raise InputError(f"QP backend '{self.backend_name}' is not installed", fix=fix) from None
+        return MpcCueing(self.mpc, workspace, solver)
 
 
 @dataclass(frozen=True)
 class WashoutSpec:
-    """The classical washout baseline.
+    """The classical washout baseline (``[algorithm] type = "washout"``).
 
     Parameters
     ----------
-    config : WashoutConfig
-        Filter settings.
+    washout : WashoutConfig
+        Filter settings (``[algorithm.washout]``).
+    reference_point : {"eye", "pivot"}
+        The point whose motion the algorithm plans (as for :class:`MpcSpec`).
     """
 
-    config: WashoutConfig = field(default_factory=WashoutConfig)
+    washout: WashoutConfig = field(default_factory=WashoutConfig)
+    reference_point: Literal["eye", "pivot"] = field(default="eye", kw_only=True)
+
+    @property
+    def config(self) -> WashoutConfig:
+        """The algorithm's configuration (every specification has one)."""
+        return self.washout
 
     def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
         """The filter algorithm (the workspace is not its concern: the envelope's is)."""
-        return ClassicalWashout(self.config, period_s)
+        return ClassicalWashout(self.washout, period_s)
 
 
 ALGORITHMS: dict[str, type] = {"mpc": MpcSpec, "washout": WashoutSpec}
@@ -107,8 +128,21 @@ ALGORITHMS: dict[str, type] = {"mpc": MpcSpec, "washout": WashoutSpec}
 
 
 @dataclass(frozen=True)
+class OutputSettings:
+    """What a run writes besides ``trace.parquet`` and ``metrics.json`` (``[output]``).
+
+    Parameters
+    ----------
+    record : bool
+        Write the rerun recording ``run.rrd``.
+    """
+
+    record: bool = True
+
+
+@dataclass(frozen=True)
 class Scenario:
-    """A complete, validated scenario.
+    """A complete, validated scenario: the dataclass of a scenario file, table for table.
 
     Parameters
     ----------
@@ -116,94 +150,55 @@ class Scenario:
         Short name (also the default output folder).
     description : str
         One line on what it shows.
-    source : MotionSource
-        The vehicle motion (a lap file or a synthetic manoeuvre).
+    source : LapFile or a synthetic source
+        The vehicle motion (``[source]``, its class named by ``type``: :data:`SOURCES`).
     scaling : CueScaling
-        Vehicle-to-target scaling.
+        Vehicle-to-target scaling (``[scaling]``).
     algorithm : MpcSpec or WashoutSpec
-        The cueing algorithm.
-    reference_point : {"eye", "pivot"}
-        The point whose motion the algorithm plans: the driver's eye (default) or the
-        pivot of the tilt column.
+        The cueing algorithm (``[algorithm]``, its class named by ``type``: :data:`ALGORITHMS`;
+        ``mpc`` when not given).
     plant : PlantConfig
-        The platform plant.
+        The platform plant (``[plant]``).
     envelope : EnvelopeConfig
-        The safety envelope.
+        The safety envelope (``[envelope]``).
     duration_s : float or None
-        Cut the source to this length [s].
-    record : bool
-        Write the rerun recording.
+        Cut the source to this length, or pad it with rest (the envelope then parks the
+        platform) [s].
+    output : OutputSettings
+        What the run writes (``[output]``).
     """
 
     name: str
     description: str
-    source: Any
+    source: Any = typed_field(SOURCES)
     scaling: CueScaling = field(default_factory=CueScaling)
-    algorithm: Any = field(default_factory=MpcSpec)
-    reference_point: Literal["eye", "pivot"] = "eye"
+    algorithm: Any = typed_field(ALGORITHMS, default_factory=MpcSpec)
     plant: PlantConfig = field(default_factory=PlantConfig)
     envelope: EnvelopeConfig = field(default_factory=EnvelopeConfig)
     duration_s: float | None = None
-    record: bool = True
+    output: OutputSettings = field(default_factory=OutputSettings)
+
+    def __post_init__(self) -> None:
+        if self.duration_s is not None:
+            require_positive(self, "duration_s")
+
+    @property
+    def record(self) -> bool:
+        """Whether the run writes the rerun recording (``output.record``)."""
+        return self.output.record
 
     def summary(self) -> dict[str, Any]:
-        """The scenario as plain data (for metrics.json and reports)."""
-        algorithm_type = next((k for k, v in ALGORITHMS.items() if isinstance(self.algorithm, v)), type(self.algorithm).__name__)
-        source_type = next((k for k, v in SOURCES.items() if isinstance(self.source, v)), type(self.source).__name__)
+        """The scenario as plain data in the TOML layout (for metrics.json and reports), with
+        the QP backend that runs."""
         data = to_dict(self)
-        data["source"] = {"type": source_type, **to_dict(self.source)}
-        data["algorithm"] = {"type": algorithm_type, **to_dict(self.algorithm)}
         if isinstance(self.algorithm, MpcSpec):
             data["algorithm"]["backend_used"] = self.algorithm.backend_name
         return data
 
 
-def _typed(table: dict[str, Any], registry: dict[str, type], where: str) -> Any:
-    table = dict(table)
-    kind = table.pop("type", None)
-    if kind not in registry:
-        raise InputError(f"{where}.type must be one of {', '.join(registry)}, got {kind!r}")
-    return from_dict(registry[kind], table, f"{where}")
-
-
 def scenario_from_dict(data: dict[str, Any], where: str = "scenario") -> Scenario:
-    """Build a :class:`Scenario` from parsed TOML (see the module docstring for the layout)."""
-    data = dict(data)
-    known = {f.name for f in dataclasses.fields(Scenario)} - {"reference_point", "record"} | {"output"}
-    unknown = set(data) - known
-    if unknown:
-        raise InputError(f"unknown top-level keys {sorted(unknown)} in {where}", fix=f"known: {sorted(known)}")
-    if "source" not in data:
-        raise InputError(f"{where} has no [source] table", fix='add [source] with type = "lap" (or a synthetic source)')
-    algorithm_table = dict(data.get("algorithm", {}))
-    kind = algorithm_table.pop("type", "mpc")
-    if kind not in ALGORITHMS:
-        raise InputError(f"algorithm.type must be one of {', '.join(ALGORITHMS)}, got {kind!r}")
-    reference_point = algorithm_table.pop("reference_point", "eye")
-    if reference_point not in ("eye", "pivot"):
-        raise InputError(f"algorithm.reference_point must be 'eye' or 'pivot', got {reference_point!r}")
-    algorithm_table["config"] = algorithm_table.pop(kind, {})
-    output = dict(data.get("output", {}))
-    record = output.pop("record", True)
-    if output or not isinstance(record, bool):
-        raise InputError(f"[output] takes only record = true/false, got {data.get('output')!r}")
-    kwargs: dict[str, Any] = {
-        "name": str(data.get("name", "scenario")),
-        "description": str(data.get("description", "")),
-        "source": _typed(data["source"], SOURCES, "source"),
-        "algorithm": from_dict(ALGORITHMS[kind], algorithm_table, "algorithm"),
-        "reference_point": reference_point,
-        "record": record,
-    }
-    for key, cls in (("scaling", CueScaling), ("plant", PlantConfig), ("envelope", EnvelopeConfig)):
-        if key in data:
-            kwargs[key] = from_dict(cls, data[key], key)
-    if data.get("duration_s") is not None:
-        duration = data["duration_s"]
-        if isinstance(duration, bool) or not isinstance(duration, (int, float)) or duration <= 0:
-            raise InputError(f"duration_s must be a positive number, got {duration!r}")
-        kwargs["duration_s"] = float(duration)
-    return Scenario(**kwargs)
+    """Build a :class:`Scenario` from parsed TOML (the layout of the module docstring)."""
+    return from_dict(Scenario, {"name": "scenario", "description": "", **data}, where)
 
 
 def library() -> dict[str, Path]:

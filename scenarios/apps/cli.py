@@ -65,7 +65,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.no_record:
         from dataclasses import replace
 
-        scenario = replace(scenario, record=False)
+        from scenarios.scenario import OutputSettings
+
+        scenario = replace(scenario, output=OutputSettings(record=False))
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     result = run_with_progress(scenario, out, f"running {scenario.name}")
     for note in result.notes:

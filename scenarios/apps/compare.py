@@ -23,16 +23,28 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from cueing.mpc.config import MpcWeights
 from cueing.vestibular import CHANNELS
-from scenarios.config_io import apply_overrides, load_toml
+from scenarios.config_io import apply_overrides, load_toml, to_dict
 from scenarios.errors import InputError
 from scenarios.outputs.report import write_report
 from scenarios.apps.run import RunResult, run_scenario
 from scenarios.scenario import ALGORITHMS, Scenario, library, scenario_from_dict
 from scenarios.outputs.trace import read_column
 
-LESS_TILT: tuple[str, ...] = ("algorithm.mpc.weights.position=[0.05, 0.06, 10.0, 60.0, 96.0, 2.0]",)
-"""Overrides of the built-in Fig. 7 variant: roll and pitch angle weights four times heavier."""
+TILT_WEIGHT_FACTOR = 4.0
+"""How much heavier the built-in Fig. 7 variant weighs the roll and pitch angles [-]."""
+
+
+def _less_tilt() -> tuple[str, ...]:
+    x, y, z, roll, pitch, yaw = MpcWeights().position
+    heavier = (x, y, z, TILT_WEIGHT_FACTOR * roll, TILT_WEIGHT_FACTOR * pitch, yaw)
+    return (f"algorithm.mpc.weights.position=[{', '.join(repr(w) for w in heavier)}]",)
+
+
+LESS_TILT: tuple[str, ...] = _less_tilt()
+"""Overrides of the built-in Fig. 7 variant: the default position weights
+(:class:`~cueing.mpc.config.MpcWeights`) with roll and pitch :data:`TILT_WEIGHT_FACTOR` times heavier."""
 
 
 @dataclass(frozen=True)
@@ -63,20 +75,17 @@ def _scenario_data(name_or_path: str, lap: str | None, lap_format: str | None) -
     return data, str(path)
 
 
-def _with_algorithm(data: dict[str, Any], kind: str) -> dict[str, Any]:
-    """The scenario with its algorithm switched to ``kind`` (keeping that algorithm's table)."""
+def _with_algorithm(data: dict[str, Any], kind: str, where: str) -> dict[str, Any]:
+    """The scenario with its algorithm switched to ``kind``: its own algorithm when it is of
+    that kind, else that kind's defaults planning the same reference point (a fair comparison)."""
     if kind not in ALGORITHMS:
         raise InputError(f"unknown algorithm '{kind}'", fix=f"use {', '.join(ALGORITHMS)}")
-    table = dict(data.get("algorithm", {}))
-    keep = {"type": kind, "reference_point": table.get("reference_point", "eye")}
-    if kind in table:
-        keep[kind] = table[kind]
-    if kind == "mpc" and "backend" in table:
-        keep["backend"] = table["backend"]
-    return {**data, "algorithm": keep}
+    current = scenario_from_dict(data, where).algorithm
+    chosen = current if type(current) is ALGORITHMS[kind] else ALGORITHMS[kind](reference_point=current.reference_point)
+    return {**data, "algorithm": {"type": kind, **to_dict(chosen)}}
 
 
-def _variant(spec: str, base: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+def _variant(spec: str, base: dict[str, Any], where: str) -> tuple[str, dict[str, Any]]:
     if ":" not in spec:
         raise InputError(f"--variant needs NAME:KEY=VALUE[,KEY=VALUE] or NAME:FILE.toml, got '{spec}'")
     name, body = spec.split(":", 1)
@@ -84,7 +93,7 @@ def _variant(spec: str, base: dict[str, Any]) -> tuple[str, dict[str, Any]]:
         data = load_toml(body)
         data.setdefault("name", name)
         return name, data
-    return name, apply_overrides(_with_algorithm(base, "mpc"), _split_overrides(body))
+    return name, apply_overrides(_with_algorithm(base, "mpc", where), _split_overrides(body))
 
 
 def _split_overrides(body: str) -> list[str]:
@@ -141,9 +150,9 @@ def compare(
     algorithms = algorithms or ["mpc", "washout"]
     base, where = _scenario_data(scenario, lap, lap_format)
     base = apply_overrides(base, overrides or [])
-    runs: dict[str, dict[str, Any]] = {kind: _with_algorithm(base, kind) for kind in algorithms}
+    runs: dict[str, dict[str, Any]] = {kind: _with_algorithm(base, kind, where) for kind in algorithms}
     for spec in variants or (["mpc-less-tilt:" + ",".join(LESS_TILT)] if "mpc" in algorithms else []):
-        name, data = _variant(spec, base)
+        name, data = _variant(spec, base, where)
         runs[name] = data
     runner = run or (lambda s, out, description: run_scenario(s, out))
     out_dir = Path(out_dir)

@@ -9,7 +9,7 @@ import pytest
 from platform_model.checks import ConfigError
 from scenarios.errors import InputError
 from scenarios.apps.run import run_scenario
-from scenarios.scenario import Scenario
+from scenarios.scenario import OutputSettings, Scenario
 from scenarios.sources.formats import GENERIC, Channel, ColumnMap, read_lap
 from scenarios.sources.synthetic import Step
 
@@ -149,7 +149,7 @@ def test_unknown_unit_in_a_column_map():
 
 
 def test_absurd_synthetic_source_is_refused(tmp_path):
-    scenario = Scenario(name="absurd", description="", source=Step(amplitude=2000.0, duration_s=2.0), record=False)
+    scenario = Scenario(name="absurd", description="", source=Step(amplitude=2000.0, duration_s=2.0), output=OutputSettings(record=False))
     with pytest.raises(InputError, match="beyond any car"):
         run_scenario(scenario, tmp_path)
     with pytest.raises(ConfigError, match="duration_s must be finite and > 0"):

@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 
 from cueing.mpc.config import MpcConfig
@@ -42,7 +43,7 @@ def test_every_shipped_scenario_loads():
 def test_scenario_types_and_overrides():
     lap = load_scenario("lap", ["algorithm.mpc.preview=true", "duration_s=10"])
     assert isinstance(lap.source, LapFile) and isinstance(lap.algorithm, MpcSpec)
-    assert lap.algorithm.config.preview and lap.duration_s == 10.0
+    assert lap.algorithm.mpc.preview and lap.duration_s == 10.0
     assert isinstance(load_scenario("braking").source, Braking)
     assert isinstance(load_scenario("lap-washout").algorithm, WashoutSpec)
     other = load_scenario("lap", lap="some.csv", lap_format="forza")
@@ -56,7 +57,26 @@ def test_bad_scenarios_are_explained():
         scenario_from_dict({"source": {"type": "teleport"}})
     with pytest.raises(InputError, match="no \\[source\\]"):
         scenario_from_dict({})
-    with pytest.raises(InputError, match="unknown top-level"):
+    with pytest.raises(InputError, match="did you mean algorithm"):
         scenario_from_dict({"source": {"type": "lap"}, "algorithim": {}})
     with pytest.raises(InputError, match="reference_point"):
         scenario_from_dict({"source": {"type": "lap"}, "algorithm": {"reference_point": "nose"}})
+
+
+def test_every_shipped_scenario_round_trips_through_its_summary():
+    for name in library():
+        scenario = load_scenario(name)
+        data = scenario.summary()
+        data["algorithm"].pop("backend_used", None)
+        assert data["source"]["type"] and data["algorithm"]["type"] in ("mpc", "washout")
+        assert scenario_from_dict(data, name) == scenario, name
+
+
+def test_the_less_tilt_variant_is_the_default_weights_with_heavier_angles():
+    from cueing.mpc.config import MpcWeights
+    from scenarios.apps.compare import LESS_TILT, TILT_WEIGHT_FACTOR
+
+    scenario = load_scenario("lap", list(LESS_TILT))
+    default = MpcWeights().position
+    np.testing.assert_allclose(scenario.algorithm.mpc.weights.position[3:5], TILT_WEIGHT_FACTOR * np.array(default[3:5]))
+    assert scenario.algorithm.mpc.weights.position[:3] == default[:3]

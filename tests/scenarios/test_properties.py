@@ -20,7 +20,7 @@ from cueing.washout import RotationalChannel, TiltChannel, TranslationalChannel,
 from platform_model.limits import DOF_NAMES, TABLE_1
 from platform_model.envelope import EnvelopeConfig
 from scenarios.apps.run import run_scenario
-from scenarios.scenario import MpcSpec, Scenario, WashoutSpec
+from scenarios.scenario import MpcSpec, OutputSettings, Scenario, WashoutSpec
 from scenarios.sources.synthetic import RandomMotion
 from scenarios.sources.validation import MAX_ACCELERATION, MAX_ANGULAR_VELOCITY
 from scenarios.targets import CueScaling
@@ -118,7 +118,7 @@ def assert_inside_table_1(result, envelope: EnvelopeConfig | None = None):
 
 @given(source=stimuli(), scaling=scalings(), algorithm=st.one_of(mpc_tunings(), washout_tunings()), envelope=envelopes())
 def test_any_stimulus_scaling_tuning_and_envelope_keeps_the_plant_inside(source, scaling, algorithm, envelope, tmp_path_factory):
-    scenario = Scenario("property", "", source, scaling, algorithm, envelope=envelope, record=False)
+    scenario = Scenario("property", "", source, scaling, algorithm, envelope=envelope, output=OutputSettings(record=False))
     result = run_scenario(scenario, tmp_path_factory.mktemp("run"))
     assert_inside_table_1(result, envelope)
 
@@ -157,7 +157,7 @@ class RogueAlgorithm:
 @given(seed=st.integers(0, 2**31 - 1), nan_probability=st.sampled_from([0.0, 0.0, 0.002, 0.02]), envelope=envelopes())
 def test_a_rogue_algorithm_cannot_drive_the_plant_out_of_table_1(seed, nan_probability, envelope, tmp_path_factory):
     source = RandomMotion(seed=0, duration_s=DURATION_S)
-    scenario = Scenario("rogue", "", source, envelope=envelope, record=False)
+    scenario = Scenario("rogue", "", source, envelope=envelope, output=OutputSettings(record=False))
     result = run_scenario(scenario, tmp_path_factory.mktemp("run"), algorithm=RogueAlgorithm(seed, nan_probability))
     assert_inside_table_1(result, envelope)
     table = pq.read_table(result.trace_path)
@@ -172,7 +172,7 @@ def test_the_default_mpc_and_washout_survive_the_largest_stimulus(tmp_path):
     source = RandomMotion(seed=7, force_amplitude=MAX_ACCELERATION, angular_amplitude=MAX_ANGULAR_VELOCITY, bandwidth_hz=5.0, jumps=4, duration_s=DURATION_S)
     scaling = CueScaling(gain=(1.0,) * 6, limit=None)
     for name, algorithm in (("mpc", MpcSpec()), ("washout", WashoutSpec())):
-        result = run_scenario(Scenario(name, "", source, scaling, algorithm, record=False), tmp_path / name)
+        result = run_scenario(Scenario(name, "", source, scaling, algorithm, output=OutputSettings(record=False)), tmp_path / name)
         assert_inside_table_1(result)
         assert result.metrics.fault is None
 
@@ -180,7 +180,7 @@ def test_the_default_mpc_and_washout_survive_the_largest_stimulus(tmp_path):
 def test_tighter_envelope_fractions_are_obeyed_by_the_plant(tmp_path):
     source = RandomMotion(seed=3, force_amplitude=20.0, angular_amplitude=2.0, jumps=2, duration_s=DURATION_S)
     envelope = EnvelopeConfig(position_fraction=0.5, velocity_fraction=0.5, acceleration_fraction=0.5)
-    result = run_scenario(Scenario("tight", "", source, CueScaling(gain=(1.0,) * 6, limit=None), MpcSpec(replace(MpcConfig(), limit_margin=1.0)), envelope=envelope, record=False), tmp_path)
+    result = run_scenario(Scenario("tight", "", source, CueScaling(gain=(1.0,) * 6, limit=None), MpcSpec(replace(MpcConfig(), limit_margin=1.0)), envelope=envelope, output=OutputSettings(record=False)), tmp_path)
     assert_inside_table_1(result, envelope)
     for d, use in result.metrics.dofs.items():
         assert use.velocity.peak_fraction <= 0.5 * 1.1, d  # servo overshoot on top of the half limit
