@@ -90,45 +90,40 @@ def group(prefix: str, names: tuple[str, ...]) -> np.ndarray:
     return np.array([COLUMN_INDEX[f"{prefix}{n}"] for n in names])
 
 
-_VEHICLE, _TARGET = group("vehicle_", CHANNELS), group("target_", CHANNELS)
-_TARGET_PERCEIVED = group("target_perceived_", CHANNELS)
 PLATFORM_COLUMNS = group("platform_", CHANNELS)
 """Indices of the ``platform_*`` (eye-point sensor) columns, channel order."""
 PLATFORM_PERCEIVED_COLUMNS = group("platform_perceived_", CHANNELS)
 """Indices of the ``platform_perceived_*`` columns, channel order."""
-_CMD = group("cmd_", DOF_NAMES)
-_POS, _VEL, _ACC = group("pos_", DOF_NAMES), group("vel_", DOF_NAMES), group("acc_", DOF_NAMES)
+
 _ACTUATOR_NAMES = tuple(a.removesuffix("_actuator") for a in ACTUATORS)
-_ACT, _FORCE = group("act_", _ACTUATOR_NAMES), group("force_", _ACTUATOR_NAMES)
-_ENVELOPE = group("envelope_", DOF_NAMES)
-_SCALAR = {name: COLUMN_INDEX[name] for name in ("time_s", "solve_time_s", "solver_status", "solver_iterations")}
-_SCALAR.update({name: COLUMN_INDEX[name] for name in ("envelope_stroke_limited", "envelope_fault", "plant_clamped")})
+_SCALARS = ("time_s", "solve_time_s", "solver_status", "solver_iterations")
+_FLAGS = ("envelope_stroke_limited", "envelope_fault", "plant_clamped")
+_ROW_ORDER = np.concatenate(
+    [group(prefix, CHANNELS) for prefix in ("vehicle_", "target_", "target_perceived_", "platform_")]
+    + [group(prefix, DOF_NAMES) for prefix in ("cmd_", "pos_", "vel_", "acc_")]
+    + [group("act_", _ACTUATOR_NAMES), group("force_", _ACTUATOR_NAMES), group("envelope_", DOF_NAMES)]
+    + [np.array([COLUMN_INDEX[name] for name in _SCALARS + _FLAGS])]
+)
+"""The columns :func:`fill_row` writes, in the order it gathers the values."""
 
 
 def fill_row(row: np.ndarray, record: StepRecord) -> None:
     """Fill a trace row (in place) from a closed-loop step on the MuJoCo plant.
 
     Every column but ``platform_perceived_*``, which needs the whole run's platform signal
-    (:class:`~cueing.vestibular.StreamingPerception`, per chunk).
+    (:class:`~cueing.vestibular.StreamingPerception`, per chunk). One gather and one
+    scatter, not one assignment per group (this runs every control step).
     """
-    state, command, setpoint, index = record.state, record.command, record.setpoint, _SCALAR
-    row[index["time_s"]] = record.time_s
-    row[_VEHICLE] = record.vehicle
-    row[_TARGET] = record.reference.stimulus
-    row[_TARGET_PERCEIVED] = record.reference.perceived
-    row[PLATFORM_COLUMNS[:3]] = state.eye_specific_force
-    row[PLATFORM_COLUMNS[3:]] = state.eye_angular_velocity
-    row[_CMD] = setpoint.pose
-    row[_POS], row[_VEL], row[_ACC] = state.pose, state.velocity, state.acceleration
-    row[_ACT], row[_FORCE] = state.actuator_position, state.actuator_force
-    row[index["solve_time_s"]] = command.solve_time_s
-    row[index["solver_status"]] = int(command.status)
-    row[index["solver_iterations"]] = command.iterations
-    row[_ENVELOPE] = setpoint.intervened
-    row[index["envelope_stroke_limited"]] = setpoint.stroke_limited
-    row[index["envelope_fault"]] = setpoint.fault is not None
-    row[index["plant_clamped"]] = record.clamp.clamped
-
+    state, command, setpoint, reference = record.state, record.command, record.setpoint, record.reference
+    scalars = (record.time_s, command.solve_time_s, int(command.status), command.iterations)
+    flags = (setpoint.stroke_limited, setpoint.fault is not None, record.clamp.clamped)
+    row[_ROW_ORDER] = np.concatenate(
+        (
+            record.vehicle, reference.stimulus, reference.perceived, state.eye_specific_force, state.eye_angular_velocity,
+            setpoint.pose, state.pose, state.velocity, state.acceleration, state.actuator_position, state.actuator_force,
+            setpoint.intervened, scalars + flags,
+        )
+    )
 
 
 class TraceWriter:
@@ -176,7 +171,10 @@ class TraceWriter:
         rows = self._chunk[: self._filled].copy()
         if self._finish is not None:
             self._finish(rows)
-        self._writer.write_table(pa.Table.from_arrays([pa.array(rows[:, i]) for i in range(rows.shape[1])], schema=self._schema))
+        # one contiguous buffer per column, wrapped without a copy (pa.array would import pandas)
+        columns = np.ascontiguousarray(rows.T)
+        arrays = [pa.Array.from_buffers(pa.float64(), len(rows), [None, pa.py_buffer(c)]) for c in columns]
+        self._writer.write_table(pa.Table.from_arrays(arrays, schema=self._schema))
         self.rows_written += self._filled
         self._filled = 0
         return rows
