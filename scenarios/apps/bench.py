@@ -6,7 +6,10 @@ Sections (all on the embedded default lap with the default tuning unless said):
    ``make_step`` (reference update + QP data update + solve + command), median, p99, max,
    per backend; the QP size and the iterations per solve;
 2. **closed loop**: real-time factor (simulated time / wall time) of the full default-lap
-   run, without and with the rerun recording;
+   run, without and with the rerun recording; and, in the same process, the two costs a
+   step cannot avoid - the raw physics (``mj_step`` ten times, nothing else) and the QP
+   solve alone (the solver's own timer) - with the whole step (the run without recording,
+   wall time per step) as a multiple of their sum;
 3. **backends on identical QPs**: the QPs of one default-lap run, recorded, then solved
    by every available backend in the same order (each warm-starting as it likes); the
    largest difference between their solutions, and their solve times;
@@ -27,10 +30,12 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from tempfile import TemporaryDirectory
 
+import mujoco
 import numpy as np
 
 from cueing.mpc.config import MpcConfig
@@ -41,6 +46,7 @@ from platform_model.limits import ReferenceWorkspace
 from platform_model.reference_point import ReferencePoint
 from scenarios.apps.run import run_scenario
 from scenarios.loop import ClosedLoop, build_loop, planning_workspace
+from scenarios.outputs.trace import read_column
 from scenarios.scenario import MpcSpec, Scenario, load_scenario
 
 
@@ -107,13 +113,27 @@ def mpc_in_the_loop(backend: str, duration_s: float | None) -> dict:
     }
 
 
+def raw_physics_s(steps: int) -> float:
+    """Mean wall time of one control period of bare physics: ``mj_step`` ``substeps`` times
+    on the plant's model from its neutral pose, nothing else [s]."""
+    plant = build_loop(_lap(1.0, "output.record=false")).plant
+    plant.reset()
+    model, data = plant.model, plant.data
+    start = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(model, data, nstep=plant.substeps)
+    return (time.perf_counter() - start) / steps
+
+
 def closed_loop(duration_s: float | None) -> dict:
-    """Section 2: real-time factor of the full run, without and with the recording."""
+    """Section 2: real-time factor of the full run, without and with the recording; the whole
+    step against raw physics plus QP solve."""
     out = {}
     for record in (False, True):
         scenario = _lap(duration_s, f"output.record={'true' if record else 'false'}")
         with TemporaryDirectory() as tmp:
             result = run_scenario(scenario, tmp)
+            solve_s = float(np.mean(read_column(result.trace_path, "solve_time_s")))
         steps = result.metrics.steps
         out["with_recording" if record else "without_recording"] = {
             "simulated_s": result.simulated_s,
@@ -121,6 +141,14 @@ def closed_loop(duration_s: float | None) -> dict:
             "real_time_factor": result.real_time_factor,
             "per_step_us": {phase: 1e6 * seconds / steps for phase, seconds in result.phase_time_s.items()},
         }
+        if not record:
+            step_s, physics_s = result.wall_time_s / steps, raw_physics_s(steps)
+            out["floor"] = {
+                "step_us": 1e6 * step_s,
+                "raw_physics_us": 1e6 * physics_s,
+                "qp_solve_us": 1e6 * solve_s,
+                "ratio": step_s / (physics_s + solve_s),
+            }
     return out
 
 
@@ -190,8 +218,6 @@ def horizon_sweep(duration_s: float = 30.0, horizons: tuple[int, ...] = (25, 50,
 
 def machine() -> dict:
     """What the numbers were measured on."""
-    import mujoco
-
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -215,9 +241,14 @@ def _print(results: dict) -> None:
         print(f"{row['backend']:8s} {row['qp_variables']:5d} {row['qp_rows']:5d} {s['median_us']:10.1f} {s['p99_us']:9.1f} {s['max_us']:9.1f} {row['iterations_median']:7.0f}/{row['iterations_max']:<6d}")
     loop = results["closed_loop"]
     print("\n2. closed loop, default lap (1 kHz physics, 100 Hz cueing)")
-    for key, value in loop.items():
+    for key, value in ((k, v) for k, v in loop.items() if k != "floor"):
         print(f"{key:18s} {value['simulated_s']:7.1f} s simulated in {value['wall_s']:6.2f} s: {value['real_time_factor']:6.1f}x real time")
         print("    where the time goes, per step [us]: " + ", ".join(f"{phase} {us:.1f}" for phase, us in value["per_step_us"].items()))
+    floor = loop["floor"]
+    print(
+        f"whole step {floor['step_us']:.1f} us against raw physics (10 x mj_step) {floor['raw_physics_us']:.1f} us"
+        f" + QP solve {floor['qp_solve_us']:.1f} us: {floor['ratio']:.2f}x (means per step)"
+    )
     same = results["identical_qps"]
     print(f"\n3. backends on the same {same['qps']} QPs (recorded with {same['reference_backend']})")
     print(f"{'backend':8s} {'median us':>10s} {'p99 us':>9s} {'max us':>9s} {'failures':>9s} {'max |dx| first move':>20s} {'max |dx| all':>13s}")
