@@ -59,12 +59,12 @@ class PlatformFeedback:
     ----------
     pose : numpy.ndarray
         (x, y, z, roll, pitch, yaw), (6,) [m, rad], Z-Y'-X'' Euler angles.
-    velocity : numpy.ndarray
-        Pose rates, (6,) [m/s, rad/s].
+    pose_rate : numpy.ndarray
+        Its time derivative, (6,) [m/s, rad/s] (the Euler-angle rates for the angles).
     """
 
     pose: np.ndarray
-    velocity: np.ndarray
+    pose_rate: np.ndarray
 
 
 @dataclass(frozen=True)

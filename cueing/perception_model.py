@@ -91,7 +91,7 @@ class PerceptionModel:
     a, b, c, d : numpy.ndarray
         Discrete matrices (ZOH; ``D`` acts on the previous input, see
         :mod:`cueing.vestibular`).
-    period_s : float
+    control_period_s : float
         Sampling period [s].
     state_labels : tuple of str
         Name of each state.
@@ -107,7 +107,7 @@ class PerceptionModel:
     b: np.ndarray
     c: np.ndarray
     d: np.ndarray
-    period_s: float
+    control_period_s: float
     state_labels: tuple[str, ...]
     kinematic_index: np.ndarray
     perception_index: np.ndarray
@@ -120,7 +120,7 @@ class PerceptionModel:
 
 
 def build_perception_model(
-    params: VestibularParameters = VestibularParameters(), period_s: float = 0.01, gravity: float = GRAVITY
+    params: VestibularParameters = VestibularParameters(), control_period_s: float = 0.01, gravity: float = GRAVITY
 ) -> PerceptionModel:
     """Build the complete platform-perception model with python-control and sample it.
 
@@ -128,7 +128,7 @@ def build_perception_model(
     ----------
     params : VestibularParameters
         Otolith and canal parameters.
-    period_s : float
+    control_period_s : float
         Control period [s].
     gravity : float
         Gravitational acceleration in the tilt term [m/s^2].
@@ -153,5 +153,5 @@ def build_perception_model(
     labels = tuple(continuous.state_labels)
     kinematic = np.array([labels.index(f"kinematics_{s}") for s in KINEMATIC_STATES])
     perception = np.array([i for i in range(len(labels)) if i not in set(kinematic)])
-    a, b, c, d = sample_left_limit(continuous, period_s)
-    return PerceptionModel(a, b, c, d, period_s, labels, kinematic, perception, continuous)
+    a, b, c, d = sample_left_limit(continuous, control_period_s)
+    return PerceptionModel(a, b, c, d, control_period_s, labels, kinematic, perception, continuous)

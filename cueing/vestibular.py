@@ -158,14 +158,14 @@ def vestibular_system(params: VestibularParameters) -> ct.StateSpace:
     return system
 
 
-def sample_left_limit(system: ct.StateSpace, period_s: float) -> tuple[np.ndarray, ...]:
+def sample_left_limit(system: ct.StateSpace, control_period_s: float) -> tuple[np.ndarray, ...]:
     """ZOH-sample a continuous system and return ``(A, B, C, D)`` of ``y(k) = C x(k) + D u(k-1)``.
 
     Parameters
     ----------
     system : control.StateSpace
         Continuous system.
-    period_s : float
+    control_period_s : float
         Sampling period [s].
 
     Returns
@@ -173,13 +173,13 @@ def sample_left_limit(system: ct.StateSpace, period_s: float) -> tuple[np.ndarra
     tuple of numpy.ndarray
         Discrete ``A, B, C, D``; ``D`` multiplies the *previous* input.
     """
-    sampled = ct.c2d(system, period_s, "zoh")
+    sampled = ct.c2d(system, control_period_s, "zoh")
     return (np.asarray(sampled.A), np.asarray(sampled.B), np.asarray(sampled.C), np.asarray(sampled.D))
 
 
-def _left_limit_filter(tf: ct.TransferFunction, period_s: float) -> tuple[np.ndarray, np.ndarray]:
+def _left_limit_filter(tf: ct.TransferFunction, control_period_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Numerator and denominator (in z^-1) of the left-limit sampled SISO model."""
-    a, b, c, d = sample_left_limit(realise(tf), period_s)
+    a, b, c, d = sample_left_limit(realise(tf), control_period_s)
     n = a.shape[0]
     # augment with the previous input so that the output has no direct feedthrough
     aug_a = np.block([[a, np.zeros((n, 1))], [np.zeros((1, n)), np.zeros((1, 1))]])
@@ -194,14 +194,14 @@ class StreamingPerception:
 
     Parameters
     ----------
-    period_s : float
+    control_period_s : float
         Sampling period [s].
     params : VestibularParameters
         Model parameters.
     """
 
-    def __init__(self, period_s: float, params: VestibularParameters = VestibularParameters()) -> None:
-        self._filters = [_left_limit_filter(tf, period_s) for tf in params.transfer_functions()]
+    def __init__(self, control_period_s: float, params: VestibularParameters = VestibularParameters()) -> None:
+        self._filters = [_left_limit_filter(tf, control_period_s) for tf in params.transfer_functions()]
         self._state: list[np.ndarray] | None = None
 
     def process(self, stimulus: np.ndarray) -> np.ndarray:
@@ -231,7 +231,7 @@ class StreamingPerception:
 
 
 def perceive(
-    stimulus: np.ndarray, period_s: float, params: VestibularParameters = VestibularParameters()
+    stimulus: np.ndarray, control_period_s: float, params: VestibularParameters = VestibularParameters()
 ) -> np.ndarray:
     """Perceived motion for a sampled stimulus time series.
 
@@ -242,8 +242,8 @@ def perceive(
     ----------
     stimulus : numpy.ndarray
         (N, 6) specific force [m/s^2] and angular velocity [rad/s] in :data:`CHANNELS`
-        order, sampled every ``period_s``, including gravity (``f_z = +9.81`` at rest).
-    period_s : float
+        order, sampled every ``control_period_s``, including gravity (``f_z = +9.81`` at rest).
+    control_period_s : float
         Sampling period [s].
     params : VestibularParameters
         Model parameters.
@@ -255,4 +255,4 @@ def perceive(
         relative to rest. The filters start in the steady state of the first sample (no
         start-up transient), and use the left-limit sampling of the module docstring.
     """
-    return StreamingPerception(period_s, params).process(stimulus)
+    return StreamingPerception(control_period_s, params).process(stimulus)

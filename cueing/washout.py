@@ -163,12 +163,12 @@ class WashoutConfig:
 class _Filter:
     """A sampled SISO filter with value and derivative outputs, stepped one sample at a time."""
 
-    def __init__(self, tf: ct.TransferFunction, period_s: float) -> None:
+    def __init__(self, tf: ct.TransferFunction, control_period_s: float) -> None:
         cont = ct.tf2ss(tf, method="scipy")
         a, b, c, d = (np.asarray(m) for m in (cont.A, cont.B, cont.C, cont.D))
         # outputs: the value and its time derivative (C A x + C B u, exact for these filters)
         both = ct.ss(a, b, np.vstack([c, c @ a]), np.vstack([d, c @ b]))
-        sampled = ct.c2d(both, period_s, "zoh")
+        sampled = ct.c2d(both, control_period_s, "zoh")
         self._a, self._b = np.asarray(sampled.A), np.asarray(sampled.B)[:, 0]
         self._c, self._d = np.asarray(sampled.C), np.asarray(sampled.D)[:, 0]
         self._x = np.zeros(self._a.shape[0])
@@ -190,16 +190,16 @@ class ClassicalWashout:
     ----------
     config : WashoutConfig
         Filter settings.
-    period_s : float
+    control_period_s : float
         Control period [s].
     """
 
-    def __init__(self, config: WashoutConfig, period_s: float = 0.01) -> None:
+    def __init__(self, config: WashoutConfig, control_period_s: float = 0.01) -> None:
         self.config = config
-        self._period = period_s
-        self._translation = [_Filter(ch.position_tf(), period_s) for ch in (config.surge, config.sway, config.heave)]
-        self._tilt = [_Filter(ch.lowpass_tf(), period_s) for ch in (config.tilt_pitch, config.tilt_roll)]
-        self._rotation = [_Filter(ch.angle_tf(), period_s) for ch in (config.roll, config.pitch, config.yaw)]
+        self._period = control_period_s
+        self._translation = [_Filter(ch.position_tf(), control_period_s) for ch in (config.surge, config.sway, config.heave)]
+        self._tilt = [_Filter(ch.lowpass_tf(), control_period_s) for ch in (config.tilt_pitch, config.tilt_roll)]
+        self._rotation = [_Filter(ch.angle_tf(), control_period_s) for ch in (config.roll, config.pitch, config.yaw)]
         self._tilt_angle = np.zeros(2)
         self._tilt_rate = np.zeros(2)
 

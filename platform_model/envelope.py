@@ -159,8 +159,8 @@ class EnvelopeOutput:
     ----------
     pose : numpy.ndarray
         DOF pose setpoint, (6,) [m, rad].
-    rate : numpy.ndarray
-        Its rate, (6,) [m/s, rad/s].
+    pose_rate : numpy.ndarray
+        Its time derivative, (6,) [m/s, rad/s].
     intervened : numpy.ndarray
         Per DOF, whether the envelope changed the request, (6,) bool.
     stroke_limited : bool
@@ -170,7 +170,7 @@ class EnvelopeOutput:
     """
 
     pose: np.ndarray
-    rate: np.ndarray
+    pose_rate: np.ndarray
     intervened: np.ndarray
     stroke_limited: bool
     fault: str | None
@@ -187,11 +187,11 @@ class SafetyEnvelope:
         Table 1.
     clamp : WorkspaceClamp
         The plant's position and stroke clamp (for the coupled jack strokes).
-    period_s : float
+    control_period_s : float
         Control period [s].
     """
 
-    def __init__(self, config: EnvelopeConfig, limits: WorkspaceLimits, clamp: WorkspaceClamp, period_s: float) -> None:
+    def __init__(self, config: EnvelopeConfig, limits: WorkspaceLimits, clamp: WorkspaceClamp, control_period_s: float) -> None:
         self.config = config
         # plain floats: the envelope runs every control period on 6-vectors, where scalar
         # arithmetic is several times faster than numpy's per-call overhead
@@ -200,8 +200,8 @@ class SafetyEnvelope:
         self._velocity = [float(v) for v in enforced.velocity]
         self._acceleration = [float(v) for v in enforced.acceleration]
         self._clamp = WorkspaceClamp(enforced, clamp.kinematics, config.position_fraction * clamp.half_stroke_m)
-        self._period = period_s
-        self._hold_steps = max(1, int(round(config.hold_fault_s / period_s)))
+        self._period = control_period_s
+        self._hold_steps = max(1, int(round(config.hold_fault_s / control_period_s)))
         self.reset(np.zeros(6))
 
     @property
@@ -281,13 +281,13 @@ class SafetyEnvelope:
         velocity[2:5] = column.tolist()
         return True
 
-    def filter(self, pose: np.ndarray, rate: np.ndarray, holding: bool = False) -> EnvelopeOutput:
+    def filter(self, pose: np.ndarray, pose_rate: np.ndarray, holding: bool = False) -> EnvelopeOutput:
         """Let one request through, limited.
 
         Parameters
         ----------
-        pose, rate : numpy.ndarray
-            Requested DOF pose (6,) [m, rad] and rate (6,) [m/s, rad/s].
+        pose, pose_rate : numpy.ndarray
+            Requested DOF pose (6,) [m, rad] and its rate (6,) [m/s, rad/s].
         holding : bool
             The algorithm reports that it is holding (its solver keeps failing).
 
@@ -297,7 +297,7 @@ class SafetyEnvelope:
             The setpoint for the plant and the interventions.
         """
         request = np.asarray(pose, dtype=float).tolist()
-        request_rate = np.asarray(rate, dtype=float).tolist()
+        request_rate = np.asarray(pose_rate, dtype=float).tolist()
         self._holding = self._holding + 1 if holding else 0
         if self._holding >= self._hold_steps:
             self.trip(f"the cueing algorithm held its pose for {self.config.hold_fault_s} s (repeated solver failures)")

@@ -29,13 +29,13 @@ class IdealState:
         Simulated time [s].
     pose : numpy.ndarray
         DOF pose (x, y, z, roll, pitch, yaw), (6,) [m, rad].
-    velocity : numpy.ndarray
-        Pose rates, (6,) [m/s, rad/s].
+    pose_rate : numpy.ndarray
+        Its time derivative, (6,) [m/s, rad/s].
     """
 
     time_s: float
     pose: np.ndarray
-    velocity: np.ndarray
+    pose_rate: np.ndarray
 
 
 class IdealPlant:
@@ -65,7 +65,7 @@ class IdealPlant:
 
     def step(self) -> IdealState:
         """End the period at the commanded state (held if none came)."""
-        self._state = IdealState(self._state.time_s + self.control_period_s, self._next.pose, self._next.velocity)
+        self._state = IdealState(self._state.time_s + self.control_period_s, self._next.pose, self._next.pose_rate)
         return self._state
 
     @property

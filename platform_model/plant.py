@@ -40,10 +40,10 @@ class PlantState:
         Simulated time [s].
     pose : numpy.ndarray
         DOF pose (x, y, z, roll, pitch, yaw), (6,) [m, rad], from the joint encoders.
-    velocity : numpy.ndarray
-        Pose rates, (6,) [m/s, rad/s] (the Euler-angle rates for the angles).
+    pose_rate : numpy.ndarray
+        Time derivative of the pose, (6,) [m/s, rad/s] (the Euler-angle rates for the angles).
     acceleration : numpy.ndarray
-        Pose accelerations, (6,) [m/s^2, rad/s^2].
+        Second derivative of the pose, (6,) [m/s^2, rad/s^2].
     actuator_position : numpy.ndarray
         Actuator coordinates (surge, sway [m], yaw [rad], jack extensions [m]), (6,).
     actuator_force : numpy.ndarray
@@ -58,7 +58,7 @@ class PlantState:
 
     time_s: float
     pose: np.ndarray
-    velocity: np.ndarray
+    pose_rate: np.ndarray
     acceleration: np.ndarray
     actuator_position: np.ndarray
     actuator_force: np.ndarray
@@ -290,7 +290,7 @@ class PlatformPlant:
         return PlantState(
             time_s=float(data.time),
             pose=data.qpos[self._qpos],
-            velocity=data.qvel[self._dof],
+            pose_rate=data.qvel[self._dof],
             acceleration=data.qacc[self._dof],
             actuator_position=data.actuator_length[:n].copy(),
             actuator_force=data.actuator_force[:n].copy(),

@@ -51,8 +51,8 @@ class ReferencePoint:
         self.offset = np.asarray(offset, dtype=float).copy()
         self._r = tuple(float(v) for v in self.offset)
 
-    def _shift(self, pose: np.ndarray, rate: np.ndarray, sign: float) -> tuple[np.ndarray, np.ndarray]:
-        """``pose[:3] + sign (R r - r)`` and ``rate[:3] + sign omega x (R r)``; NaN for a
+    def _shift(self, pose: np.ndarray, pose_rate: np.ndarray, sign: float) -> tuple[np.ndarray, np.ndarray]:
+        """``pose[:3] + sign (R r - r)`` and ``pose_rate[:3] + sign omega x (R r)``; NaN for a
         non-finite orientation (``cos(inf)`` has no value), so that the fault shows."""
         roll, pitch, yaw = float(pose[3]), float(pose[4]), float(pose[5])
         if not math.isfinite(roll + pitch + yaw):
@@ -63,9 +63,9 @@ class ReferencePoint:
         lx = cy * cp * rx + (cy * sp * sr - sy * cr) * ry + (cy * sp * cr + sy * sr) * rz
         ly = sy * cp * rx + (sy * sp * sr + cy * cr) * ry + (sy * sp * cr - cy * sr) * rz
         lz = -sp * rx + cp * sr * ry + cp * cr * rz
-        wx, wy, wz = _angular_velocity(pitch, yaw, float(rate[3]), float(rate[4]), float(rate[5]))
+        wx, wy, wz = _angular_velocity(pitch, yaw, float(pose_rate[3]), float(pose_rate[4]), float(pose_rate[5]))
         out_pose = np.array(pose, dtype=float)
-        out_rate = np.array(rate, dtype=float)
+        out_rate = np.array(pose_rate, dtype=float)
         out_pose[0] += sign * (lx - rx)
         out_pose[1] += sign * (ly - ry)
         out_pose[2] += sign * (lz - rz)
@@ -74,12 +74,12 @@ class ReferencePoint:
         out_rate[2] += sign * (wx * ly - wy * lx)
         return out_pose, out_rate
 
-    def to_dof(self, pose: np.ndarray, rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def to_dof(self, pose: np.ndarray, pose_rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference-point pose and rate -> DOF pose and rate.
 
         Parameters
         ----------
-        pose, rate : numpy.ndarray
+        pose, pose_rate : numpy.ndarray
             Reference-point pose (6,) [m, rad] and its rate (6,) [m/s, rad/s].
 
         Returns
@@ -87,11 +87,11 @@ class ReferencePoint:
         tuple of numpy.ndarray
             DOF pose and rate.
         """
-        return self._shift(pose, rate, -1.0)
+        return self._shift(pose, pose_rate, -1.0)
 
-    def from_dof(self, pose: np.ndarray, rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def from_dof(self, pose: np.ndarray, pose_rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """DOF pose and rate -> reference-point pose and rate (inverse of :meth:`to_dof`)."""
-        return self._shift(pose, rate, 1.0)
+        return self._shift(pose, pose_rate, 1.0)
 
     def linear_map(self) -> np.ndarray:
         """(6, 6) matrix T with ``dof_pose ~= T @ reference_pose`` near neutral.

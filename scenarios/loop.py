@@ -13,9 +13,9 @@ Inside a step (``k`` the step, ``T`` the control period)::
 
     reference = targets.reference(k, algorithm.preview_steps)
     command = algorithm.make_step(reference, feedback(state))   # reference-point pose
-    pose, rate = reference_point.to_dof(command.pose, command.pose_rate)
-    setpoint = envelope.filter(pose, rate, holding=command.status == HOLD)
-    clamp = plant.command(setpoint.pose, setpoint.rate)
+    pose, pose_rate = reference_point.to_dof(command.pose, command.pose_rate)
+    setpoint = envelope.filter(pose, pose_rate, holding=command.status == HOLD)
+    clamp = plant.command(setpoint.pose, setpoint.pose_rate)
     state = plant.step()                                        # 10 x 1 ms of physics
 
 Everything that only watches the loop - the trace, the recording, the timing - hangs on it
@@ -55,7 +55,7 @@ class MeasuredPose(Protocol):
 
     time_s: float
     pose: np.ndarray
-    velocity: np.ndarray
+    pose_rate: np.ndarray
 
 
 class Plant(Protocol):
@@ -83,7 +83,7 @@ class AlgorithmSpec(Protocol):
     which point it plans; a specification without one plans the eye.
     """
 
-    def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
+    def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> CueingAlgorithm:
         """The algorithm, planning inside ``workspace`` (reference-point coordinates)."""
         ...
 
@@ -126,8 +126,8 @@ class StepRecord(NamedTuple):
     """Wall time of the step's phases."""
 
 
-def _pass_through(pose: np.ndarray, rate: np.ndarray) -> EnvelopeOutput:
-    return EnvelopeOutput(pose, rate, np.zeros(6, dtype=bool), False, None)
+def _pass_through(pose: np.ndarray, pose_rate: np.ndarray) -> EnvelopeOutput:
+    return EnvelopeOutput(pose, pose_rate, np.zeros(6, dtype=bool), False, None)
 
 
 class ClosedLoop:
@@ -147,7 +147,7 @@ class ClosedLoop:
         The safety envelope between algorithm and plant. None only with a plant that is the
         algorithm's own model (:class:`~platform_model.ideal.IdealPlant`, in the algorithm
         tests); :func:`build_loop` always puts one in.
-    period_s : float
+    control_period_s : float
         Control period [s]; the algorithm's must be the same.
     notes : tuple of str
         What the source's importer repaired or warned about.
@@ -160,14 +160,14 @@ class ClosedLoop:
         plant: Plant,
         reference_point: ReferencePoint,
         envelope: SafetyEnvelope | None,
-        period_s: float,
+        control_period_s: float,
         notes: tuple[str, ...] = (),
     ) -> None:
-        if abs(algorithm.control_period_s - period_s) > 1e-12:
-            raise ValueError(f"the algorithm runs at {algorithm.control_period_s} s, the loop at {period_s} s")
+        if abs(algorithm.control_period_s - control_period_s) > 1e-12:
+            raise ValueError(f"the algorithm runs at {algorithm.control_period_s} s, the loop at {control_period_s} s")
         self.targets, self.algorithm, self.plant = targets, algorithm, plant
         self.reference_point, self.envelope = reference_point, envelope
-        self.period_s = period_s
+        self.control_period_s = control_period_s
         self.notes = notes
         self._k = 0
         self._state: MeasuredPose | None = None
@@ -202,7 +202,7 @@ class ClosedLoop:
 
     def feedback(self, state: MeasuredPose) -> PlatformFeedback:
         """The algorithm's view of a measured state (reference-point coordinates)."""
-        return PlatformFeedback(*self.reference_point.from_dof(state.pose, state.velocity))
+        return PlatformFeedback(*self.reference_point.from_dof(state.pose, state.pose_rate))
 
     def reset(self) -> None:
         """Put the plant at rest and start the algorithm and the envelope from its state."""
@@ -224,24 +224,24 @@ class ClosedLoop:
         t1 = clock()
         command = algorithm.make_step(reference, self.feedback(state))
         t2 = clock()
-        pose, rate = self.reference_point.to_dof(command.pose, command.pose_rate)
+        pose, pose_rate = self.reference_point.to_dof(command.pose, command.pose_rate)
         if envelope is None:
-            setpoint = _pass_through(pose, rate)
+            setpoint = _pass_through(pose, pose_rate)
         else:
-            setpoint = envelope.filter(pose, rate, holding=command.status == StepStatus.HOLD)
+            setpoint = envelope.filter(pose, pose_rate, holding=command.status == StepStatus.HOLD)
         t3 = clock()
-        clamp = self.plant.command(setpoint.pose, setpoint.rate)
+        clamp = self.plant.command(setpoint.pose, setpoint.pose_rate)
         t4 = clock()
         self._state = self.plant.step()
         t5 = clock()
         self._k = k + 1
         timing = StepTiming(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)
         vehicle = self.targets.vehicle_stimulus(k)
-        return StepRecord(k, k * self.period_s, vehicle, reference, state, command, setpoint, clamp, timing)
+        return StepRecord(k, k * self.control_period_s, vehicle, reference, state, command, setpoint, clamp, timing)
 
 
 def scenario_targets(
-    scenario: Scenario, period_s: float, perception: VestibularParameters = VestibularParameters()
+    scenario: Scenario, control_period_s: float, perception: VestibularParameters = VestibularParameters()
 ) -> tuple[TargetMotion, tuple[str, ...]]:
     """The scenario's target motion on the control grid (cut or padded to ``duration_s``),
     and the importer's notes."""
@@ -252,9 +252,9 @@ def scenario_targets(
         motion, notes = scenario.source.motion(), ()
     name = motion.name or type(scenario.source).__name__
     check_motion(motion.time_s, motion.specific_force, motion.angular_velocity, name)
-    targets = TargetMotion.build(motion, period_s, scenario.scaling, perception)
+    targets = TargetMotion.build(motion, control_period_s, scenario.scaling, perception)
     if scenario.duration_s is not None:
-        targets = targets.for_steps(int(round(scenario.duration_s / period_s)), period_s)
+        targets = targets.for_steps(int(round(scenario.duration_s / control_period_s)), control_period_s)
     return targets, notes
 
 
@@ -280,7 +280,7 @@ def build_loop(
     algorithm : CueingAlgorithm or AlgorithmSpec, optional
         An algorithm object to use instead of the scenario's (it must plan in the
         scenario's reference point), or a specification whose ``build(workspace,
-        period_s)`` makes one inside the envelope's limits (:func:`planning_workspace`).
+        control_period_s)`` makes one inside the envelope's limits (:func:`planning_workspace`).
         By default the scenario's own specification.
     targets : TargetSource, optional
         Where the motion comes from instead of the scenario's source (a live feed).

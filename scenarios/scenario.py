@@ -86,10 +86,10 @@ class MpcSpec:
             return self.backend
         return "daqp" if "daqp" in available_backends() else "piqp"
 
-    def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
+    def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> CueingAlgorithm:
         """The controller for this workspace."""
-        if abs(self.mpc.control_period_s - period_s) > 1e-12:
-            raise InputError(f"algorithm.mpc.control_period_s ({self.mpc.control_period_s}) differs from the plant's ({period_s})")
+        if abs(self.mpc.control_period_s - control_period_s) > 1e-12:
+            raise InputError(f"algorithm.mpc.control_period_s ({self.mpc.control_period_s}) differs from the plant's ({control_period_s})")
         try:
             solver = BACKENDS[self.backend_name]()
         except ImportError:
@@ -118,9 +118,9 @@ class WashoutSpec:
         """The algorithm's configuration (every specification has one)."""
         return self.washout
 
-    def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
+    def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> CueingAlgorithm:
         """The filter algorithm (the workspace is not its concern: the envelope's is)."""
-        return ClassicalWashout(self.washout, period_s)
+        return ClassicalWashout(self.washout, control_period_s)
 
 
 ALGORITHMS: dict[str, type] = {"mpc": MpcSpec, "washout": WashoutSpec}

@@ -113,15 +113,15 @@ class TargetMotion:
 
     @classmethod
     def build(
-        cls, motion: VehicleMotion, period_s: float, scaling: CueScaling, vestibular: VestibularParameters = VestibularParameters()
+        cls, motion: VehicleMotion, control_period_s: float, scaling: CueScaling, vestibular: VestibularParameters = VestibularParameters()
     ) -> "TargetMotion":
         """Resample the motion to the control period, scale it and perceive it."""
-        grid = motion.resampled(period_s)
+        grid = motion.resampled(control_period_s)
         vehicle = grid.stimulus
         target = scaling.apply(vehicle)
-        return cls(grid.time_s, vehicle, target, perceive(target, period_s, vestibular))
+        return cls(grid.time_s, vehicle, target, perceive(target, control_period_s, vestibular))
 
-    def for_steps(self, steps: int, period_s: float) -> "TargetMotion":
+    def for_steps(self, steps: int, control_period_s: float) -> "TargetMotion":
         """This motion cut to ``steps`` control steps, or padded with rest to that many when
         the source is shorter (the perceived target then holds its last value, and
         :meth:`ended` reports the stop from the first padded step on)."""
@@ -130,7 +130,7 @@ class TargetMotion:
         extra = steps - len(self)
         rest = np.tile(REST_STIMULUS, (extra, 1))
         return TargetMotion(
-            np.arange(steps) * period_s,
+            np.arange(steps) * control_period_s,
             np.vstack([self.vehicle, rest]),
             np.vstack([self.target, rest]),
             np.vstack([self.perceived, np.repeat(self.perceived[-1:], extra, axis=0)]),

@@ -203,13 +203,13 @@ class MpcCueing:
         self._plan: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # x_aug, u_prev, z
         self._plan_age = 0
         self._last_pose = feedback.pose.copy()
-        self._last_rate = feedback.velocity.copy()
+        self._last_rate = feedback.pose_rate.copy()
         self.last_solution = None
 
     @staticmethod
     def _kinematic_state(feedback: PlatformFeedback) -> np.ndarray:
         """Measured (p, v, angles) in the model's kinematic state order."""
-        return np.concatenate((feedback.pose, feedback.velocity))[_KINEMATIC_FROM_FEEDBACK]
+        return np.concatenate((feedback.pose, feedback.pose_rate))[_KINEMATIC_FROM_FEEDBACK]
 
     def _reference(self, reference: CueReference) -> np.ndarray:
         if not self.config.preview or reference.preview_perceived is None:

@@ -85,7 +85,7 @@ class _RecordedMpc:
     spec: MpcSpec
     recorders: list = field(default_factory=list)
 
-    def build(self, workspace: ReferenceWorkspace, period_s: float) -> MpcCueing:
+    def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> MpcCueing:
         recorder = _Recorder(BACKENDS[self.spec.backend_name]())
         self.recorders.append(recorder)
         return MpcCueing(self.spec.config, workspace, recorder)
@@ -199,7 +199,7 @@ def horizon_sweep(duration_s: float = 30.0, horizons: tuple[int, ...] = (25, 50,
     (:class:`~platform_model.ideal.IdealPlant`, no envelope), in the default run's workspace."""
     scenario = _lap(duration_s, "output.record=false")
     base = build_loop(scenario)
-    targets, period = base.targets, base.period_s
+    targets, period = base.targets, base.control_period_s
     workspace = planning_workspace(scenario, base.plant, base.reference_point)
     pivot = ReferencePoint(np.zeros(3))
     out = {}

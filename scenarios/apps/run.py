@@ -47,7 +47,7 @@ class _Outputs:
     def __init__(self, out: Path, scenario: Scenario, loop: ClosedLoop, chunk_rows: int) -> None:
         self.plant = plant = loop.plant
         self.chunk_rows = chunk_rows
-        self.perception = StreamingPerception(loop.period_s, VestibularParameters())
+        self.perception = StreamingPerception(loop.control_period_s, VestibularParameters())
         self.recording = None
         if scenario.record:
             ranges = plant.model.actuator_ctrlrange[[plant.model.actuator(a).id for a in ACTUATORS]]
@@ -117,7 +117,7 @@ def _drive(loop: ClosedLoop, outputs: _Outputs, progress: Callable[[int, int], N
     except BaseException as exc:  # noqa: BLE001 - outputs must survive Ctrl-C or any error; re-raised below
         error = exc
         what = "interrupted by the user" if isinstance(exc, KeyboardInterrupt) else f"stopped by an error ({exc!r})"
-        reason = f"{what} at step {loop.k} ({loop.k * loop.period_s:.2f} s)"
+        reason = f"{what} at step {loop.k} ({loop.k * loop.control_period_s:.2f} s)"
     finally:
         wall = clock() - start
         outputs.close()
@@ -166,7 +166,7 @@ def run_scenario(
     metrics = metrics_from_trace(
         out / "trace.parquet",
         loop.plant.limits,
-        loop.period_s,
+        loop.control_period_s,
         finished=drive.finished,
         fault=fault,
         notes=notes,
@@ -175,4 +175,4 @@ def run_scenario(
     (out / "metrics.json").write_text(json.dumps(asdict(metrics), indent=2), encoding="utf-8")
     if drive.error is not None:
         raise drive.error
-    return RunResult(out, metrics, drive.wall_s, rows * loop.period_s, notes, drive.phase_time_s)
+    return RunResult(out, metrics, drive.wall_s, rows * loop.control_period_s, notes, drive.phase_time_s)

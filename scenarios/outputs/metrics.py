@@ -105,12 +105,12 @@ class RunMetrics:
     scenario: dict = field(default_factory=dict)
 
 
-def _events(mask: np.ndarray, period_s: float) -> tuple[int, float]:
+def _events(mask: np.ndarray, control_period_s: float) -> tuple[int, float]:
     """Number of runs of True and their total duration."""
     if not mask.any():
         return 0, 0.0
     starts = np.count_nonzero(np.diff(mask.astype(np.int8), prepend=0) == 1)
-    return int(starts), float(mask.sum() * period_s)
+    return int(starts), float(mask.sum() * control_period_s)
 
 
 def correlation(a: np.ndarray, b: np.ndarray) -> float:
@@ -123,27 +123,27 @@ def correlation(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(a, b)[0, 1])
 
 
-def peak_lag(target: np.ndarray, platform: np.ndarray, period_s: float) -> float:
+def peak_lag(target: np.ndarray, platform: np.ndarray, control_period_s: float) -> float:
     """Lag of the cross-correlation peak of the platform behind the target [s]."""
     a, b = target - target.mean(), platform - platform.mean()
     if np.std(a) < 1e-12 or np.std(b) < 1e-12:
         return 0.0
     xcorr = signal.correlate(b, a, mode="full", method="fft")
     lags = signal.correlation_lags(len(b), len(a), mode="full")
-    window = np.abs(lags) <= int(round(MAX_LAG_S / period_s))
-    return float(lags[window][np.argmax(xcorr[window])] * period_s)
+    window = np.abs(lags) <= int(round(MAX_LAG_S / control_period_s))
+    return float(lags[window][np.argmax(xcorr[window])] * control_period_s)
 
 
-def _limit_use(values: np.ndarray, limit: float, period_s: float) -> LimitUse:
+def _limit_use(values: np.ndarray, limit: float, control_period_s: float) -> LimitUse:
     magnitude = np.abs(values)
-    count, duration = _events(magnitude > limit * (1.0 + VIOLATION_TOLERANCE), period_s)
+    count, duration = _events(magnitude > limit * (1.0 + VIOLATION_TOLERANCE), control_period_s)
     return LimitUse(float(magnitude.max() / limit) if len(values) else 0.0, count, duration)
 
 
 def compute_metrics(
     column: Callable[[str], np.ndarray],
     limits: WorkspaceLimits,
-    period_s: float,
+    control_period_s: float,
     tilt_rate_threshold_deg_s: float = TILT_THRESHOLD_DEG_S,
     *,
     finished: bool = True,
@@ -161,7 +161,7 @@ def compute_metrics(
         its file without holding it all in memory.
     limits : WorkspaceLimits
         Table 1.
-    period_s : float
+    control_period_s : float
         Control period [s].
     tilt_rate_threshold_deg_s : float
         Rotation perception threshold for the tilt-rate metric [deg/s].
@@ -187,15 +187,15 @@ def compute_metrics(
         channels[c] = ChannelMetrics(
             rmse=float(np.sqrt(np.mean((platform - target) ** 2))) if n else 0.0,
             correlation=correlation(target, platform) if n > 1 else 0.0,
-            lag_s=peak_lag(target, platform, period_s) if n > 1 else 0.0,
+            lag_s=peak_lag(target, platform, control_period_s) if n > 1 else 0.0,
         )
     dofs, total = {}, 0
     for i, d in enumerate(DOF_NAMES):
-        position = _limit_use(col(f"pos_{d}"), limits.position[i], period_s)
-        velocity = _limit_use(col(f"vel_{d}"), limits.velocity[i], period_s)
-        acceleration = _limit_use(col(f"acc_{d}"), limits.acceleration[i], period_s)
+        position = _limit_use(col(f"pos_{d}"), limits.position[i], control_period_s)
+        velocity = _limit_use(col(f"vel_{d}"), limits.velocity[i], control_period_s)
+        acceleration = _limit_use(col(f"acc_{d}"), limits.acceleration[i], control_period_s)
         total += position.violations + velocity.violations + acceleration.violations
-        events, duration = _events(col(f"envelope_{d}") > 0, period_s)
+        events, duration = _events(col(f"envelope_{d}") > 0, control_period_s)
         dofs[d] = DofMetrics(position, velocity, acceleration, events, duration)
     tilt = np.degrees(np.maximum(np.abs(col("vel_roll")), np.abs(col("vel_pitch"))))
     solve = col("solve_time_s")
@@ -205,7 +205,7 @@ def compute_metrics(
         dofs=dofs,
         peak_tilt_rate_deg_s=float(tilt.max()) if n else 0.0,
         tilt_rate_threshold_deg_s=tilt_rate_threshold_deg_s,
-        time_above_tilt_threshold_s=float(np.count_nonzero(tilt > tilt_rate_threshold_deg_s) * period_s),
+        time_above_tilt_threshold_s=float(np.count_nonzero(tilt > tilt_rate_threshold_deg_s) * control_period_s),
         solver=SolverMetrics(
             median_s=float(np.median(solve)) if n else 0.0,
             p99_s=float(np.percentile(solve, 99)) if n else 0.0,
@@ -214,7 +214,7 @@ def compute_metrics(
             hold_steps=int(np.count_nonzero(status == 2)),
         ),
         steps=n,
-        duration_s=n * period_s,
+        duration_s=n * control_period_s,
         total_violations=total,
         plant_clamp_steps=int(np.count_nonzero(col("plant_clamped"))),
         finished=finished,
@@ -224,9 +224,9 @@ def compute_metrics(
     )
 
 
-def metrics_from_trace(path: str | Path, limits: WorkspaceLimits, period_s: float, **kwargs) -> RunMetrics:
+def metrics_from_trace(path: str | Path, limits: WorkspaceLimits, control_period_s: float, **kwargs) -> RunMetrics:
     """:func:`compute_metrics` on a ``trace.parquet`` file, read column by column."""
-    return compute_metrics(lambda name: read_column(path, name), limits, period_s, **kwargs)
+    return compute_metrics(lambda name: read_column(path, name), limits, control_period_s, **kwargs)
 
 
 def is_finite(metrics: RunMetrics) -> bool:

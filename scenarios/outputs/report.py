@@ -86,7 +86,7 @@ def _figure5(results: dict[str, RunResult], path: Path) -> None:
     plt.close(fig)
 
 
-def tilt_and_translation(result: RunResult, period_s: float) -> tuple[np.ndarray, np.ndarray]:
+def tilt_and_translation(result: RunResult, control_period_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Perceived contributions of tilt and of translation to the platform's f_x."""
     f_x = _col(result, "platform_f_x")
     tilt = -GRAVITY * np.sin(_col(result, "pos_pitch"))
@@ -94,18 +94,18 @@ def tilt_and_translation(result: RunResult, period_s: float) -> tuple[np.ndarray
     for part in (tilt, f_x - tilt):
         stimulus = np.tile(REST_STIMULUS, (len(part), 1))
         stimulus[:, 0] = part
-        parts.append(perceive(stimulus, period_s)[:, 0])
+        parts.append(perceive(stimulus, control_period_s)[:, 0])
     return parts[0], parts[1]
 
 
-def _figure6(results: dict[str, RunResult], path: Path, period_s: float) -> None:
+def _figure6(results: dict[str, RunResult], path: Path, control_period_s: float) -> None:
     fig, axes = plt.subplots(1, len(results), figsize=(5.5 * len(results), 4), sharey=True, squeeze=False)
     for ax, (name, result) in zip(axes[0], results.items()):
-        tilt, translation = tilt_and_translation(result, period_s)
+        tilt, translation = tilt_and_translation(result, control_period_s)
         target = _col(result, "target_perceived_f_x")
         segment = min(4096, len(target))
         for data, label in ((target, "target"), (tilt, "pitch (tilt)"), (translation, "longitudinal (translation)")):
-            freq, power = signal.welch(data - data.mean(), fs=1.0 / period_s, nperseg=segment)
+            freq, power = signal.welch(data - data.mean(), fs=1.0 / control_period_s, nperseg=segment)
             ax.loglog(freq[1:], power[1:], label=label)
         ax.set_title(name)
         ax.set_xlabel("frequency [Hz]")
@@ -136,11 +136,11 @@ def _figure7(results: dict[str, RunResult], path: Path) -> None:
     plt.close(fig)
 
 
-def write_report(out_dir: Path, results: dict[str, RunResult], scenario_name: str, period_s: float = 0.01) -> Path:
+def write_report(out_dir: Path, results: dict[str, RunResult], scenario_name: str, control_period_s: float = 0.01) -> Path:
     """Write ``report.md`` and its figures into ``out_dir``; return the report's path."""
     out_dir = Path(out_dir)
     _figure5(results, out_dir / "fig5_tracking.png")
-    _figure6(results, out_dir / "fig6_frequency.png", period_s)
+    _figure6(results, out_dir / "fig6_frequency.png", control_period_s)
     mpc_runs = {name: r for name, r in results.items() if r.metrics.scenario.get("algorithm", {}).get("type") == "mpc"}
     figures = ["fig5_tracking.png", "fig6_frequency.png"]
     if len(mpc_runs) >= 2:

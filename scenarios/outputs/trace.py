@@ -120,7 +120,7 @@ def fill_row(row: np.ndarray, record: StepRecord) -> None:
     row[_ROW_ORDER] = np.concatenate(
         (
             record.vehicle, reference.stimulus, reference.perceived, state.eye_specific_force, state.eye_angular_velocity,
-            setpoint.pose, state.pose, state.velocity, state.acceleration, state.actuator_position, state.actuator_force,
+            setpoint.pose, state.pose, state.pose_rate, state.acceleration, state.actuator_position, state.actuator_force,
             setpoint.intervened, scalars + flags,
         )
     )

@@ -31,7 +31,7 @@ class _Spec:
     spec: MpcSpec
     cls: type
 
-    def build(self, workspace, period_s):
+    def build(self, workspace, control_period_s):
         return self.cls(self.spec.config, workspace, BACKENDS[self.spec.backend_name]())
 
 

@@ -93,7 +93,7 @@ def test_static_tilt_is_indistinguishable_from_acceleration(theta_deg):
     assert perceive(tilted, PERIOD)[-1, 0] == pytest.approx(-k_oth * GRAVITY * np.sin(theta))
     assert perceive(tilted, PERIOD)[-1, 0] == pytest.approx(perceive(accelerating, PERIOD)[-1, 0])
     # the complete platform model: a held pitch angle alone, at DC
-    model = build_perception_model(period_s=PERIOD)
+    model = build_perception_model(control_period_s=PERIOD)
     x = np.zeros(model.n_states)
     x[model.kinematic_index[7]] = theta  # pitch
     for _ in range(20000):

@@ -27,7 +27,7 @@ def run(env, requests, rates=None):
     for k, request in enumerate(requests):
         out = env.filter(request, np.zeros(6) if rates is None else rates[k])
         poses.append(out.pose)
-        out_rates.append(out.rate)
+        out_rates.append(out.pose_rate)
     return np.array(poses), np.array(out_rates)
 
 
@@ -64,7 +64,7 @@ def test_a_request_inside_the_envelope_passes_unchanged(clamp):
         out = env.filter(pose, rate)
         assert not out.intervened.any()
         np.testing.assert_array_equal(out.pose, pose)
-        np.testing.assert_array_equal(out.rate, rate)
+        np.testing.assert_array_equal(out.pose_rate, rate)
 
 
 def test_a_step_request_is_approached_within_limits_without_overshoot(clamp):

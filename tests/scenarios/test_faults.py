@@ -38,7 +38,7 @@ class FaultyMpc:
     failure: int = int(QPStatus.NUMERICAL)
     _solver_class: type | None = None
 
-    def build(self, workspace, period_s):
+    def build(self, workspace, control_period_s):
         def fail(call):
             periodic = self.fail_every and call % self.fail_every == 0
             window = self.fail_from and call >= self.fail_from and (not self.fail_until or call < self.fail_until)

@@ -41,8 +41,8 @@ class InterruptedMpc:
     inner: MpcSpec = field(default_factory=MpcSpec)
     _error: BaseException | None = None
 
-    def build(self, workspace, period_s):
-        return _Interrupting(self.inner.build(workspace, period_s), self.at_step, self._error)
+    def build(self, workspace, control_period_s):
+        return _Interrupting(self.inner.build(workspace, control_period_s), self.at_step, self._error)
 
 
 def rows_per_entity(path):
