@@ -1,6 +1,7 @@
 """Build the rig's MuJoCo model: the MJCF mechanism plus the limits that follow from Table 1.
 
-``rig.xml`` holds the mechanism, masses and servo gains. Everything that follows from
+``rig.xml`` holds the mechanism, masses and servo gains (``scene.xml`` includes it and adds the
+floor, light, camera and ``<visual>``; the scene is what is compiled). Everything that follows from
 Table 1 (:data:`platform_model.limits.TABLE_1`) is applied here through ``MjSpec``
 before compiling, so the numbers of Table 1 are written in one place only:
 
@@ -31,7 +32,7 @@ from platform_model.config import PlantConfig
 from platform_model.constants import GRAVITY
 from platform_model.kinematics import RigGeometry, RigKinematics
 from platform_model.limits import DOF_NAMES, TABLE_1, CoupledLimit, WorkspaceLimits
-from platform_model.rig import ACTUATORS, DIRECT_DOFS, DOF_JOINTS, JACK_LEGS, JACKS, RIG_XML
+from platform_model.rig import ACTUATORS, DIRECT_DOFS, DOF_JOINTS, JACK_LEGS, JACKS, SCENE_XML
 
 _COLUMN_DOFS = ("z", "roll", "pitch")
 
@@ -123,7 +124,7 @@ def _force_ranges(
 def build_spec(
     config: PlantConfig = PlantConfig(), limits: WorkspaceLimits = TABLE_1
 ) -> tuple[mujoco.MjSpec, RigDesign]:
-    """Load ``rig.xml`` and apply the limits of Table 1, the strokes, forces and delay.
+    """Load ``scene.xml`` (with ``rig.xml``) and apply the limits of Table 1, the strokes, forces and delay.
 
     Parameters
     ----------
@@ -139,7 +140,7 @@ def build_spec(
     design : RigDesign
         The derived strokes and force ranges.
     """
-    spec = mujoco.MjSpec.from_file(str(RIG_XML))
+    spec = mujoco.MjSpec.from_file(str(SCENE_XML))
     spec.option.timestep = config.physics_timestep_s
     spec.option.gravity = (0.0, 0.0, -GRAVITY)
     bare = spec.compile()

@@ -11,7 +11,11 @@ from pathlib import Path
 from platform_model.limits import DOF_NAMES
 
 RIG_XML: Path = Path(str(resources.files("platform_model") / "rig.xml"))
-"""Path of the rig's MJCF file (without Table 1 ranges; see :mod:`platform_model.build`)."""
+"""Path of the rig's MJCF file, the model only (without Table 1 ranges; see :mod:`platform_model.build`)."""
+
+SCENE_XML: Path = Path(str(resources.files("platform_model") / "scene.xml"))
+"""Path of the scene that includes :data:`RIG_XML` with floor, light, camera and ``<visual>``
+(what :mod:`platform_model.build` compiles)."""
 
 DOF_JOINTS: dict[str, str] = {
     "x": "surge",

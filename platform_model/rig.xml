@@ -20,6 +20,10 @@
 
   Units: SI (m, kg, s, N); angles in radians. Axes ISO 8855: x forward, y left, z up.
 
+  This file is the model only. scene.xml includes it and adds what a viewer needs (floor,
+  light, camera, <visual>); platform_model/build.py compiles the scene. Gravity is set by
+  build.py from platform_model.constants.GRAVITY.
+
   NOT in this file on purpose: the joint ranges, the jack strokes (tendon ranges), the actuator control
   ranges, force ranges and transport delay. They follow from Table 1 of the paper
   (platform_model/limits.py, the only place it is written) and from this geometry, and
@@ -40,12 +44,26 @@
     <flag contact="disable"/>
   </option>
 
-  <visual>
-    <global offwidth="1280" offheight="720"/>
-  </visual>
+  <!-- Named materials: one colour per part family (recordings read them; scene.xml adds the
+       floor's). -->
+  <asset>
+    <material name="steel" rgba="0.6 0.6 0.65 1"/>
+    <material name="surge_frame" rgba="0.35 0.45 0.6 1"/>
+    <material name="sway_frame" rgba="0.4 0.55 0.45 1"/>
+    <material name="turntable" rgba="0.5 0.5 0.55 1"/>
+    <material name="jack_housing" rgba="0.25 0.25 0.3 1"/>
+    <material name="chrome" rgba="0.8 0.8 0.85 1"/>
+    <material name="cockpit_tub" rgba="0.15 0.15 0.18 1"/>
+    <material name="seat" rgba="0.7 0.1 0.1 1"/>
+    <material name="controls" rgba="0.2 0.2 0.2 1"/>
+    <material name="driver_suit" rgba="0.2 0.3 0.7 1"/>
+    <material name="skin" rgba="0.9 0.75 0.6 1"/>
+    <material name="screen" rgba="0.92 0.92 0.95 0.35"/>
+    <material name="eye_marker" rgba="1 0.2 0.2 1"/>
+  </asset>
 
   <default>
-    <geom contype="0" conaffinity="0" density="0" rgba="0.6 0.6 0.65 1"/>
+    <geom contype="0" conaffinity="0" density="0" material="steel"/>
     <!-- End stops: stiff limit impedance (time constant 2 ms = 2 physics steps). -->
     <joint solreflimit="0.002 1" damping="0" armature="0"/>
     <tendon solreflimit="0.002 1"/>
@@ -74,25 +92,21 @@
     </default>
 
     <default class="jack_housing">
-      <!-- Jack motor and housing, 12 kg, lumped on the turntable at the base anchor. -->
-      <geom type="cylinder" size="0.045 0.16" mass="12" rgba="0.25 0.25 0.3 1"/>
+      <!-- Jack motor and housing, 12 kg, lumped on the turntable above the base anchor. -->
+      <geom type="cylinder" size="0.045 0.16" pos="0 0 0.16" mass="12" material="jack_housing"/>
     </default>
     <default class="jack_rod">
       <!-- Jack rod end, 4 kg, lumped on the cockpit at the top anchor. -->
-      <geom type="sphere" size="0.03" mass="4" rgba="0.8 0.8 0.85 1"/>
+      <geom type="sphere" size="0.03" mass="4" material="chrome"/>
     </default>
     <default class="screen_panel">
       <!-- One of seven 30 deg panels of the 210 deg cylindrical screen, radius 1.0 m around the
            eye, 0.9 m tall: 10 kg each (aluminium frame, projection surface, share of projectors). -->
-      <geom type="box" size="0.01 0.259 0.45" mass="10" rgba="0.92 0.92 0.95 0.35"/>
+      <geom type="box" size="0.01 0.259 0.45" mass="10" material="screen"/>
     </default>
   </default>
 
   <worldbody>
-    <light name="sun" pos="0 0 6" dir="0 0 -1" directional="true"/>
-    <camera name="overview" pos="4.5 -4.5 3.0" xyaxes="0.707 0.707 0 -0.35 0.35 0.87"/>
-    <geom name="floor" type="plane" size="4 4 0.05" rgba="0.3 0.32 0.35 1"/>
-
     <!-- Static base: two surge rails, 2.2 m long. -->
     <body name="base" pos="0 0 0">
       <geom name="surge_rail_left" type="box" size="1.1 0.05 0.05" pos="0 0.6 0.05"/>
@@ -101,30 +115,37 @@
       <!-- Surge carriage: 180 kg welded steel frame on four rail blocks, carries the sway rails. -->
       <body name="surge_carriage" pos="0 0 0.12">
         <joint name="surge" type="slide" axis="1 0 0"/>
-        <geom name="surge_frame" type="box" size="0.55 0.75 0.03" mass="150" rgba="0.35 0.45 0.6 1"/>
+        <geom name="surge_frame" type="box" size="0.55 0.75 0.03" mass="150" material="surge_frame"/>
         <geom name="sway_rail_front" type="box" size="0.05 1.1 0.03" pos="0.45 0 0.06" mass="15"/>
         <geom name="sway_rail_rear" type="box" size="0.05 1.1 0.03" pos="-0.45 0 0.06" mass="15"/>
 
         <!-- Sway carriage: 140 kg frame with the turntable bearing. -->
         <body name="sway_carriage" pos="0 0 0.10">
           <joint name="sway" type="slide" axis="0 1 0"/>
-          <geom name="sway_frame" type="box" size="0.6 0.55 0.03" mass="140" rgba="0.4 0.55 0.45 1"/>
+          <geom name="sway_frame" type="box" size="0.6 0.55 0.03" mass="140" material="sway_frame"/>
 
           <!-- Yaw turntable: 120 kg disc of radius 0.8 m on a slewing ring. -->
           <body name="turntable" pos="0 0 0.08">
             <joint name="yaw" type="hinge" axis="0 0 1"/>
-            <geom name="turntable_disc" type="cylinder" size="0.8 0.02" mass="120" rgba="0.5 0.5 0.55 1"/>
+            <geom name="turntable_disc" type="cylinder" size="0.8 0.02" mass="120" material="turntable"/>
             <!-- Column housing with the pneumatic static-load support (see README: gravity). -->
             <geom name="column_housing" type="cylinder" size="0.09 0.25" pos="0 0 0.27" mass="30"/>
 
-            <!-- Jack base anchors (universal-joint centres) on the turntable. The jacks are vertical
-                 at neutral: each base anchor lies 0.65 m below its top anchor on the cockpit. -->
-            <site name="jack_front_base" pos="0.70 0 0.05" size="0.02"/>
-            <site name="jack_rear_left_base" pos="-0.45 0.60 0.05" size="0.02"/>
-            <site name="jack_rear_right_base" pos="-0.45 -0.60 0.05" size="0.02"/>
-            <geom name="jack_front_housing" class="jack_housing" pos="0.70 0 0.21"/>
-            <geom name="jack_rear_left_housing" class="jack_housing" pos="-0.45 0.60 0.21"/>
-            <geom name="jack_rear_right_housing" class="jack_housing" pos="-0.45 -0.60 0.21"/>
+            <!-- Jack base anchors (universal-joint centres) on the turntable, one frame each. The
+                 jacks are vertical at neutral: each base anchor lies 0.65 m below its top anchor
+                 on the cockpit (the same x, y in the cockpit's frames below). -->
+            <frame name="jack_front_base_anchor" pos="0.70 0 0.05">
+              <site name="jack_front_base" size="0.02"/>
+              <geom name="jack_front_housing" class="jack_housing"/>
+            </frame>
+            <frame name="jack_rear_left_base_anchor" pos="-0.45 0.60 0.05">
+              <site name="jack_rear_left_base" size="0.02"/>
+              <geom name="jack_rear_left_housing" class="jack_housing"/>
+            </frame>
+            <frame name="jack_rear_right_base_anchor" pos="-0.45 -0.60 0.05">
+              <site name="jack_rear_right_base" size="0.02"/>
+              <geom name="jack_rear_right_housing" class="jack_housing"/>
+            </frame>
 
             <!-- Central tilt column: passive heave slide and a universal joint (pitch, then roll)
                  whose centre is the motion reference point ("pivot"), 0.70 m above the turntable. -->
@@ -138,32 +159,38 @@
                   <joint name="roll" type="hinge" axis="1 0 0"/>
                   <!-- Cockpit tub and subframe carrying the jack top anchors: 90 kg. -->
                   <geom name="cockpit_floor" type="box" size="0.85 0.62 0.03" pos="0.05 0 0.03" mass="90"
-                        rgba="0.15 0.15 0.18 1"/>
+                        material="cockpit_tub"/>
                   <!-- Racing seat (15 kg) and controls (wheel, pedals, dash: 15 kg). -->
                   <geom name="seat_base" type="box" size="0.22 0.24 0.08" pos="-0.05 0 0.14" mass="8"
-                        rgba="0.7 0.1 0.1 1"/>
+                        material="seat"/>
                   <geom name="seat_back" type="box" size="0.05 0.24 0.30" pos="-0.30 0 0.42" euler="0 -0.25 0"
-                        mass="7" rgba="0.7 0.1 0.1 1"/>
+                        mass="7" material="seat"/>
                   <geom name="controls" type="box" size="0.12 0.2 0.12" pos="0.55 0 0.42" mass="15"
-                        rgba="0.2 0.2 0.2 1"/>
+                        material="controls"/>
                   <!-- Driver, 80 kg (50th percentile male): torso, thighs and head. -->
                   <geom name="driver_torso" type="capsule" fromto="-0.15 0 0.25 -0.08 0 0.62" size="0.17"
-                        mass="45" rgba="0.2 0.3 0.7 1"/>
+                        mass="45" material="driver_suit"/>
                   <geom name="driver_legs" type="capsule" fromto="0.0 0 0.25 0.55 0 0.28" size="0.12"
-                        mass="30" rgba="0.2 0.3 0.7 1"/>
+                        mass="30" material="driver_suit"/>
                   <geom name="driver_head" type="sphere" size="0.1" pos="-0.04 0 0.80" mass="5"
-                        rgba="0.9 0.75 0.6 1"/>
+                        material="skin"/>
                   <!-- Driver's eye point: origin of the cockpit-frame sensors (x forward, y left, z up),
                        0.80 m straight above the pivot. Roll and pitch swing it on an arc of 0.80 m
                        radius, so tilting adds a tangential acceleration at the eye (see README). -->
-                  <site name="eye" pos="0 0 0.80" size="0.015" rgba="1 0.2 0.2 1"/>
-                  <!-- Jack top anchors (ball-joint centres) in the pivot plane. -->
-                  <site name="jack_front_top" pos="0.70 0 0" size="0.02"/>
-                  <site name="jack_rear_left_top" pos="-0.45 0.60 0" size="0.02"/>
-                  <site name="jack_rear_right_top" pos="-0.45 -0.60 0" size="0.02"/>
-                  <geom name="jack_front_rod_end" class="jack_rod" pos="0.70 0 0"/>
-                  <geom name="jack_rear_left_rod_end" class="jack_rod" pos="-0.45 0.60 0"/>
-                  <geom name="jack_rear_right_rod_end" class="jack_rod" pos="-0.45 -0.60 0"/>
+                  <site name="eye" pos="0 0 0.80" size="0.015" material="eye_marker"/>
+                  <!-- Jack top anchors (ball-joint centres) in the pivot plane, one frame each. -->
+                  <frame name="jack_front_top_anchor" pos="0.70 0 0">
+                    <site name="jack_front_top" size="0.02"/>
+                    <geom name="jack_front_rod_end" class="jack_rod"/>
+                  </frame>
+                  <frame name="jack_rear_left_top_anchor" pos="-0.45 0.60 0">
+                    <site name="jack_rear_left_top" size="0.02"/>
+                    <geom name="jack_rear_left_rod_end" class="jack_rod"/>
+                  </frame>
+                  <frame name="jack_rear_right_top_anchor" pos="-0.45 -0.60 0">
+                    <site name="jack_rear_right_top" size="0.02"/>
+                    <geom name="jack_rear_right_rod_end" class="jack_rod"/>
+                  </frame>
                   <!-- Wrap-around screen: 210 deg cylinder, radius 1.0 m around the eye, 0.9 m tall,
                        70 kg in all, mounted on the cockpit so that the image tilts with the driver
                        (tilt coordination must not be visible against the screen). -->

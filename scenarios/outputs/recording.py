@@ -67,7 +67,9 @@ def blueprint() -> rrb.Blueprint:
 def _geom_archetype(model: mujoco.MjModel, geom: int):
     kind = model.geom_type[geom]
     size = model.geom_size[geom]
-    color = (np.clip(model.geom_rgba[geom], 0, 1) * 255).astype(np.uint8)
+    material = model.geom_matid[geom]  # rig.xml colours its geoms by named materials
+    rgba = model.mat_rgba[material] if material >= 0 else model.geom_rgba[geom]
+    color = (np.clip(rgba, 0, 1) * 255).astype(np.uint8)
     if kind == mujoco.mjtGeom.mjGEOM_BOX:
         return rr.Boxes3D(half_sizes=[size], colors=[color], fill_mode="solid")
     if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:

@@ -6,7 +6,7 @@ from platform_model.build import build_model, build_spec
 from platform_model.config import PlantConfig
 from platform_model.kinematics import RigKinematics
 from platform_model.limits import DOF_NAMES, TABLE_1
-from platform_model.rig import ACTUATORS, DIRECT_DOFS, DOF_JOINTS, JACK_LEGS, RIG_XML
+from platform_model.rig import ACTUATORS, DIRECT_DOFS, DOF_JOINTS, JACK_LEGS, JACKS, RIG_XML
 from tools.servo_design import FAMILIES, design
 
 
@@ -99,3 +99,17 @@ def test_resolved_model_exports_and_reloads(tmp_path):
     path.write_text(spec.to_xml())
     reloaded = mujoco.MjModel.from_xml_path(str(path))
     assert reloaded.joint("surge").range[1] == pytest.approx(TABLE_1.x.position)
+
+
+def test_the_scene_includes_the_rig_and_the_rig_is_the_model_only():
+    rig = mujoco.MjSpec.from_file(str(RIG_XML))
+    assert not rig.lights and not rig.cameras and all(g.type != mujoco.mjtGeom.mjGEOM_PLANE for g in rig.geoms)
+    assert all(g.material for g in rig.geoms), "rig.xml colours geoms by named materials"
+    assert sorted(f.name for f in rig.frames) == sorted(f"{j}_{end}_anchor" for j in JACKS for end in ("base", "top"))
+    model, _ = build_model()
+    assert model.nlight == 1 and model.ncam == 1 and model.geom("floor").type == mujoco.mjtGeom.mjGEOM_PLANE
+    assert model.vis.global_.offwidth == 1280
+    for jack in JACKS:  # the frames put each anchor's site and its lumped mass at one point
+        housing = model.geom(f"{jack}_housing").pos - np.array([0, 0, 0.16])
+        np.testing.assert_allclose(housing, model.site(f"{jack}_base").pos, atol=1e-12)
+        np.testing.assert_allclose(model.geom(f"{jack}_rod_end").pos, model.site(f"{jack}_top").pos, atol=1e-12)
