@@ -282,7 +282,7 @@ class SafetyEnvelope:
         return True
 
     def filter(self, pose: np.ndarray, pose_rate: np.ndarray, holding: bool = False) -> EnvelopeOutput:
-        """Let one request through, limited.
+        """Let one request through, limited (the items of the module docstring, in order).
 
         Parameters
         ----------
@@ -298,12 +298,30 @@ class SafetyEnvelope:
         """
         request = np.asarray(pose, dtype=float).tolist()
         request_rate = np.asarray(pose_rate, dtype=float).tolist()
+        self._watch(request, request_rate, holding)
+        rate, passed = self._end_rates(request, request_rate)  # items 1 to 3
+        column = rate[2:5]
+        jacks_braked = self._brake_jacks(rate, _BRAKING_SHARE * self._acceleration[2])  # item 4
+        target = self._end_poses(request, rate, passed, column)
+        stroke_clamped = not self._clamp.within_strokes(target)
+        if stroke_clamped:  # item 5, the last resort
+            target = self._scale_to_strokes(target, rate, passed)
+        self._pose, self._rate = target, rate
+        intervened = [not ok for ok in passed]
+        return EnvelopeOutput(np.array(target), np.array(rate), np.array(intervened), stroke_clamped or jacks_braked, self._fault)
+
+    def _watch(self, request: list[float], request_rate: list[float], holding: bool) -> None:
+        """Latch the faults a request shows: too long on hold, or not finite."""
         self._holding = self._holding + 1 if holding else 0
         if self._holding >= self._hold_steps:
             self.trip(f"the cueing algorithm held its pose for {self.config.hold_fault_s} s (repeated solver failures)")
-        finite = math.isfinite(sum(request) + sum(request_rate))  # inf - inf and nan give nan
-        if not finite:
+        if not math.isfinite(sum(request) + sum(request_rate)):  # inf - inf and nan give nan
             self.trip("non-finite setpoint from the cueing algorithm")
+
+    def _end_rates(self, request: list[float], request_rate: list[float]) -> tuple[list[float], list[bool]]:
+        """Per DOF, the end velocity of this period and whether the request passes unchanged:
+        pass (item 1), else the approach (item 2; toward neutral after a fault), with the range
+        braking (item 3)."""
         t = self._period
         fault = self._fault is not None
         share = self.config.return_fraction if fault else 1.0
@@ -345,30 +363,36 @@ class SafetyEnvelope:
             want = hi if want > hi else lo if want < lo else want
             want = speed if want > speed else -speed if want < -speed else want
             v_new[i] = up if want > up else down if want < down else want
-        column = v_new[2:5]
-        jacks_braked = self._brake_jacks(v_new, _BRAKING_SHARE * self._acceleration[2])
+        return v_new, passed
+
+    def _end_poses(self, request: list[float], rate: list[float], passed: list[bool], column: list[float]) -> list[float]:
+        """The pose at the end of the period: the request where it passed (and the jack braking
+        left its rate alone), else the parabola's end after the acceleration limit again (best
+        effort on the strokes), stopped on the end of the range if it would leave it. Updates
+        ``rate`` and ``passed`` in place."""
+        t, p, v = self._period, self._pose, self._rate
         target = [0.0] * 6
-        for i in range(6):  # the acceleration limit again (best effort on strokes), then the range
-            if passed[i] and (i < 2 or i > 4 or v_new[i] == column[i - 2]):
+        for i in range(6):
+            if passed[i] and (i < 2 or i > 4 or rate[i] == column[i - 2]):
                 target[i] = request[i]
                 continue
             passed[i] = False
             step = self._acceleration[i] * t
-            hi, lo, w = v[i] + step, v[i] - step, v_new[i]
-            v_new[i] = hi if w > hi else lo if w < lo else w
-            bound, x = self._position[i], p[i] + 0.5 * (v[i] + v_new[i]) * t
+            hi, lo, w = v[i] + step, v[i] - step, rate[i]
+            rate[i] = hi if w > hi else lo if w < lo else w
+            bound, x = self._position[i], p[i] + 0.5 * (v[i] + rate[i]) * t
             if x > bound or x < -bound:  # not reachable without a violation: stop on the end
-                x, v_new[i] = (bound if x > 0.0 else -bound), 0.0
+                x, rate[i] = (bound if x > 0.0 else -bound), 0.0
             target[i] = x
-        stroke_clamped = not self._clamp.within_strokes(target)
-        if stroke_clamped:  # the last resort
-            clamped = self._clamp.clamp(np.array(target)).applied.tolist()
-            for i in range(6):
-                if clamped[i] != target[i]:
-                    passed[i] = False
-                    v_new[i] = 2.0 * (clamped[i] - p[i]) / t - v[i]  # consistent with the parabola
-            target = clamped
-        intervened = [not ok for ok in passed]
-        out_rate = v_new
-        self._pose, self._rate = target, v_new
-        return EnvelopeOutput(np.array(target), np.array(out_rate), np.array(intervened), stroke_clamped or jacks_braked, self._fault)
+        return target
+
+    def _scale_to_strokes(self, target: list[float], rate: list[float], passed: list[bool]) -> list[float]:
+        """Item 5: the pose scaled toward neutral into the strokes, with the rates that stay on
+        the parabola (``rate`` and ``passed`` updated in place)."""
+        t, p, v = self._period, self._pose, self._rate
+        clamped = self._clamp.clamp(np.array(target)).applied.tolist()
+        for i in range(6):
+            if clamped[i] != target[i]:
+                passed[i] = False
+                rate[i] = 2.0 * (clamped[i] - p[i]) / t - v[i]  # consistent with the parabola
+        return clamped
