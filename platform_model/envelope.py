@@ -212,6 +212,7 @@ class SafetyEnvelope:
     def reset(self, pose: np.ndarray) -> None:
         """Start at rest at ``pose`` with no fault."""
         self._pose = [float(v) for v in pose]
+        self._jacks = self._clamp.kinematics.jack_states(self._pose[2], self._pose[3], self._pose[4])
         self._rate = [0.0] * 6
         self._fault: str | None = None
         self._holding = 0
@@ -248,7 +249,7 @@ class SafetyEnvelope:
         """
         stroke, t = self._clamp.half_stroke_m - _JACK_CLEARANCE_M, self._period
         p, v = self._pose, self._rate
-        jacks = self._clamp.kinematics.jack_states(p[2], p[3], p[4])
+        jacks = self._jacks  # at the pose p (kept from the end of the last period)
         vz, vr, vp = velocity[2], velocity[3], velocity[4]
         up, down, bind = [], [], False
         for e, dz, dr, dp in jacks:
@@ -303,10 +304,14 @@ class SafetyEnvelope:
         column = rate[2:5]
         jacks_braked = self._brake_jacks(rate, _BRAKING_SHARE * self._acceleration[2])  # item 4
         target = self._end_poses(request, rate, passed, column)
-        stroke_clamped = not self._clamp.within_strokes(target)
+        jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
+        (e0, *_), (e1, *_), (e2, *_) = jacks  # extensions at the end pose (the next period's start)
+        s = self._clamp.half_stroke_m
+        stroke_clamped = not (-s <= e0 <= s and -s <= e1 <= s and -s <= e2 <= s)
         if stroke_clamped:  # item 5, the last resort
             target = self._scale_to_strokes(target, rate, passed)
-        self._pose, self._rate = target, rate
+            jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
+        self._pose, self._rate, self._jacks = target, rate, jacks
         intervened = [not ok for ok in passed]
         return EnvelopeOutput(np.array(target), np.array(rate), np.array(intervened), stroke_clamped or jacks_braked, self._fault)
 
