@@ -66,6 +66,13 @@ class RigGeometry:
         )
 
 
+_JACOBIAN_FRAME = np.zeros((6, 6))
+_JACOBIAN_FRAME[0, 0] = _JACOBIAN_FRAME[1, 1] = _JACOBIAN_FRAME[2, 5] = 1.0  # surge, sway, yaw drive their DOFs
+_JACOBIAN_FRAME.flags.writeable = False
+_INVERSE_FRAME = _JACOBIAN_FRAME.T.copy()
+_INVERSE_FRAME.flags.writeable = False
+
+
 class RigKinematics:
     """Inverse kinematics of the rig and its Jacobian.
 
@@ -186,16 +193,10 @@ class RigKinematics:
         """:meth:`actuator_positions` and :meth:`jacobian` at once (one pass over the legs)."""
         (l0, z0, r0, p0), (l1, z1, r1, p1), (l2, z2, r2, p2) = self._legs(pose[2], pose[3], pose[4], derivatives=True)
         positions = np.array([pose[0], pose[1], pose[5], l0, l1, l2])
-        jac = np.array(
-            [
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
-                [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
-                [0.0, 0.0, z0, r0, p0, 0.0],
-                [0.0, 0.0, z1, r1, p1, 0.0],
-                [0.0, 0.0, z2, r2, p2, 0.0],
-            ]
-        )
+        jac = _JACOBIAN_FRAME.copy()  # element by element: several times cheaper than a nested list
+        jac[3, 2], jac[3, 3], jac[3, 4] = z0, r0, p0
+        jac[4, 2], jac[4, 3], jac[4, 4] = z1, r1, p1
+        jac[5, 2], jac[5, 3], jac[5, 4] = z2, r2, p2
         return positions, jac
 
     @staticmethod
@@ -223,16 +224,11 @@ class RigKinematics:
         if not abs(det) > 1e-12:
             raise ValueError("the jack Jacobian is singular")
         k = 1.0 / det
-        return np.array(
-            [
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
-                [0.0, 0.0, 0.0, k * cofactor[0], k * (c * h - b * i), k * (b * f - c * e)],
-                [0.0, 0.0, 0.0, k * cofactor[1], k * (a * i - c * g), k * (c * d - a * f)],
-                [0.0, 0.0, 0.0, k * cofactor[2], k * (b * g - a * h), k * (a * e - b * d)],
-                [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
-            ]
-        )
+        inverse = _INVERSE_FRAME.copy()
+        inverse[2, 3], inverse[2, 4], inverse[2, 5] = k * cofactor[0], k * (c * h - b * i), k * (b * f - c * e)
+        inverse[3, 3], inverse[3, 4], inverse[3, 5] = k * cofactor[1], k * (a * i - c * g), k * (c * d - a * f)
+        inverse[4, 3], inverse[4, 4], inverse[4, 5] = k * cofactor[2], k * (b * g - a * h), k * (a * e - b * d)
+        return inverse
 
     def jacobian(self, pose: np.ndarray) -> np.ndarray:
         """Derivative of :meth:`actuator_positions` with respect to the pose.
