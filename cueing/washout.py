@@ -197,7 +197,8 @@ class ClassicalWashout:
     def __init__(self, config: WashoutConfig, control_period_s: float = 0.01) -> None:
         self.config = config
         self._period = control_period_s
-        self._translation = [_Filter(ch.position_tf(), control_period_s) for ch in (config.surge, config.sway, config.heave)]
+        channels = (config.surge, config.sway, config.heave)
+        self._translation = [_Filter(ch.position_tf(), control_period_s) for ch in channels]
         self._tilt = [_Filter(ch.lowpass_tf(), control_period_s) for ch in (config.tilt_pitch, config.tilt_roll)]
         self._rotation = [_Filter(ch.angle_tf(), control_period_s) for ch in (config.roll, config.pitch, config.yaw)]
         self._tilt_angle = np.zeros(2)

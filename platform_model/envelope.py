@@ -191,7 +191,9 @@ class SafetyEnvelope:
         Control period [s].
     """
 
-    def __init__(self, config: EnvelopeConfig, limits: WorkspaceLimits, clamp: WorkspaceClamp, control_period_s: float) -> None:
+    def __init__(
+        self, config: EnvelopeConfig, limits: WorkspaceLimits, clamp: WorkspaceClamp, control_period_s: float
+    ) -> None:
         self.config = config
         # plain floats: the envelope runs every control period on 6-vectors, where scalar
         # arithmetic is several times faster than numpy's per-call overhead
@@ -248,8 +250,8 @@ class SafetyEnvelope:
         DOF that reaches its interval is fixed there and the others take the rest.
         """
         stroke, t = self._clamp.half_stroke_m - _JACK_CLEARANCE_M, self._period
-        p, v = self._pose, self._rate
-        jacks = self._jacks  # at the pose p (kept from the end of the last period)
+        v = self._rate
+        jacks = self._jacks  # at the current pose (kept from the end of the last period)
         vz, vr, vp = velocity[2], velocity[3], velocity[4]
         up, down, bind = [], [], False
         for e, dz, dr, dp in jacks:
@@ -313,7 +315,8 @@ class SafetyEnvelope:
             jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
         self._pose, self._rate, self._jacks = target, rate, jacks
         intervened = [not ok for ok in passed]
-        return EnvelopeOutput(np.array(target), np.array(rate), np.array(intervened), stroke_clamped or jacks_braked, self._fault)
+        limited = stroke_clamped or jacks_braked
+        return EnvelopeOutput(np.array(target), np.array(rate), np.array(intervened), limited, self._fault)
 
     def _watch(self, request: list[float], request_rate: list[float], holding: bool) -> None:
         """Latch the faults a request shows: too long on hold, or not finite."""
@@ -370,7 +373,9 @@ class SafetyEnvelope:
             v_new[i] = up if want > up else down if want < down else want
         return v_new, passed
 
-    def _end_poses(self, request: list[float], rate: list[float], passed: list[bool], column: list[float]) -> list[float]:
+    def _end_poses(
+        self, request: list[float], rate: list[float], passed: list[bool], column: list[float]
+    ) -> list[float]:
         """The pose at the end of the period: the request where it passed (and the jack braking
         left its rate alone), else the parabola's end after the acceleration limit again (best
         effort on the strokes), stopped on the end of the range if it would leave it. Updates

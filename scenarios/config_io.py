@@ -179,7 +179,8 @@ def from_dict(cls: type, data: dict[str, Any], where: str = "") -> Any:
         if name not in kwargs and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
             types = f.metadata.get("types")
             fix = f"add [{name}] with {TYPE_KEY} = one of {', '.join(types)}" if types else None
-            raise InputError(f"{where or cls.__name__} has no [{name}] table" if types else f"{where}: missing '{name}'", fix=fix)
+            problem = f"{where or cls.__name__} has no [{name}] table" if types else f"{where}: missing '{name}'"
+            raise InputError(problem, fix=fix)
     try:
         return cls(**kwargs)
     except InputError:

@@ -89,7 +89,8 @@ class MpcSpec:
     def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> CueingAlgorithm:
         """The controller for this workspace."""
         if abs(self.mpc.control_period_s - control_period_s) > 1e-12:
-            raise InputError(f"algorithm.mpc.control_period_s ({self.mpc.control_period_s}) differs from the plant's ({control_period_s})")
+            problem = f"algorithm.mpc.control_period_s ({self.mpc.control_period_s}) differs from the plant's ({control_period_s})"
+            raise InputError(problem)
         try:
             solver = BACKENDS[self.backend_name]()
         except ImportError:

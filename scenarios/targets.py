@@ -113,7 +113,11 @@ class TargetMotion:
 
     @classmethod
     def build(
-        cls, motion: VehicleMotion, control_period_s: float, scaling: CueScaling, vestibular: VestibularParameters = VestibularParameters()
+        cls,
+        motion: VehicleMotion,
+        control_period_s: float,
+        scaling: CueScaling,
+        vestibular: VestibularParameters = VestibularParameters(),
     ) -> "TargetMotion":
         """Resample the motion to the control period, scale it and perceive it."""
         grid = motion.resampled(control_period_s)

@@ -234,7 +234,8 @@ def machine() -> dict:
 def _print(results: dict) -> None:
     print(f"machine: {results['machine']}")
     print("\n1. MPC per step in the closed loop (make_step: reference + QP data + solve + command);")
-    print("   the MPC of a default run: planned inside the envelope's limits (0.99 of the ranges, 0.85 of the accelerations)")
+    print("   the MPC of a default run: planned inside the envelope's limits (0.99 of the ranges,")
+    print("   0.85 of the accelerations)")
     print(f"{'backend':8s} {'vars':>5s} {'rows':>5s} {'median us':>10s} {'p99 us':>9s} {'max us':>9s} {'iters med/max':>14s}")
     for row in results["mpc_in_the_loop"]:
         s = row["step"]

@@ -136,7 +136,9 @@ def _figure7(results: dict[str, RunResult], path: Path) -> None:
     plt.close(fig)
 
 
-def write_report(out_dir: Path, results: dict[str, RunResult], scenario_name: str, control_period_s: float = 0.01) -> Path:
+def write_report(
+    out_dir: Path, results: dict[str, RunResult], scenario_name: str, control_period_s: float = 0.01
+) -> Path:
     """Write ``report.md`` and its figures into ``out_dir``; return the report's path."""
     out_dir = Path(out_dir)
     _figure5(results, out_dir / "fig5_tracking.png")

@@ -73,7 +73,7 @@ def _columns() -> tuple[Column, ...]:
     cols += [
         Column("envelope_stroke_limited", "-", "1 when the envelope scaled heave/roll/pitch back to the jack strokes"),
         Column("envelope_fault", "-", "1 once a fault has latched and the platform returns to neutral"),
-        Column("plant_clamped", "-", "1 when the plant's own workspace clamp changed the setpoint (0 behind the envelope)"),
+        Column("plant_clamped", "-", "1 when the plant's own workspace clamp changed the setpoint"),
     ]
     return tuple(cols)
 
@@ -119,9 +119,19 @@ def fill_row(row: np.ndarray, record: StepRecord) -> None:
     flags = (setpoint.stroke_limited, setpoint.fault is not None, record.clamp.clamped)
     row[_ROW_ORDER] = np.concatenate(
         (
-            record.vehicle, reference.stimulus, reference.perceived, state.eye_specific_force, state.eye_angular_velocity,
-            setpoint.pose, state.pose, state.pose_rate, state.acceleration, state.actuator_position, state.actuator_force,
-            setpoint.intervened, scalars + flags,
+            record.vehicle,
+            reference.stimulus,
+            reference.perceived,
+            state.eye_specific_force,
+            state.eye_angular_velocity,
+            setpoint.pose,
+            state.pose,
+            state.pose_rate,
+            state.acceleration,
+            state.actuator_position,
+            state.actuator_force,
+            setpoint.intervened,
+            scalars + flags,
         )
     )
 

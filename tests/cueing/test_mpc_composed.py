@@ -45,4 +45,5 @@ def test_the_composed_step_gives_the_plain_closed_loop_trace(tmp_path):
     for name in composed.column_names:
         if name in ("solve_time_s", "solver_iterations"):
             continue
-        np.testing.assert_allclose(composed.column(name).to_numpy(), plain.column(name).to_numpy(), atol=1e-6, err_msg=name)
+        expected = plain.column(name).to_numpy()
+        np.testing.assert_allclose(composed.column(name).to_numpy(), expected, atol=1e-6, err_msg=name)

@@ -149,7 +149,8 @@ def test_unknown_unit_in_a_column_map():
 
 
 def test_absurd_synthetic_source_is_refused(tmp_path):
-    scenario = Scenario(name="absurd", description="", source=Step(amplitude=2000.0, duration_s=2.0), output=OutputSettings(record=False))
+    source = Step(amplitude=2000.0, duration_s=2.0)
+    scenario = Scenario(name="absurd", description="", source=source, output=OutputSettings(record=False))
     with pytest.raises(InputError, match="beyond any car"):
         run_scenario(scenario, tmp_path)
     with pytest.raises(ConfigError, match="duration_s must be finite and > 0"):

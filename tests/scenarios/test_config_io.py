@@ -78,5 +78,6 @@ def test_the_less_tilt_variant_is_the_default_weights_with_heavier_angles():
 
     scenario = load_scenario("lap", list(LESS_TILT))
     default = MpcWeights().position
-    np.testing.assert_allclose(scenario.algorithm.mpc.weights.position[3:5], TILT_WEIGHT_FACTOR * np.array(default[3:5]))
+    heavier = TILT_WEIGHT_FACTOR * np.array(default[3:5])
+    np.testing.assert_allclose(scenario.algorithm.mpc.weights.position[3:5], heavier)
     assert scenario.algorithm.mpc.weights.position[:3] == default[:3]
