@@ -52,10 +52,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from platform_model.checks import require_fraction, require_positive
 from platform_model.limits import DOF_NAMES, CoupledLimit, DofLimit, WorkspaceLimits
 from platform_model.workspace import WorkspaceClamp
-from scenarios.errors import InputError
-
 
 _BRAKING_SHARE = 0.85
 """Share of the acceleration limit planned for braking before the end of a range [-]."""
@@ -131,12 +130,8 @@ class EnvelopeConfig:
     hold_fault_s: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("position_fraction", "velocity_fraction", "acceleration_fraction", "return_fraction"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and 0.0 < value <= 1.0):
-                raise InputError(f"envelope.{name} must be in (0, 1], got {value!r}")
-        if not (math.isfinite(self.hold_fault_s) and self.hold_fault_s > 0):
-            raise InputError(f"envelope.hold_fault_s must be > 0, got {self.hold_fault_s!r}")
+        require_fraction(self, "position_fraction", "velocity_fraction", "acceleration_fraction", "return_fraction")
+        require_positive(self, "hold_fault_s")
 
     def limits(self, table: WorkspaceLimits) -> WorkspaceLimits:
         """The limits the envelope enforces: ``table`` times the three fractions."""
@@ -164,8 +159,8 @@ class EnvelopeOutput:
     ----------
     pose : numpy.ndarray
         DOF pose setpoint, (6,) [m, rad].
-    rate : numpy.ndarray
-        Its rate, (6,) [m/s, rad/s].
+    pose_rate : numpy.ndarray
+        Its time derivative, (6,) [m/s, rad/s].
     intervened : numpy.ndarray
         Per DOF, whether the envelope changed the request, (6,) bool.
     stroke_limited : bool
@@ -175,7 +170,7 @@ class EnvelopeOutput:
     """
 
     pose: np.ndarray
-    rate: np.ndarray
+    pose_rate: np.ndarray
     intervened: np.ndarray
     stroke_limited: bool
     fault: str | None
@@ -192,11 +187,13 @@ class SafetyEnvelope:
         Table 1.
     clamp : WorkspaceClamp
         The plant's position and stroke clamp (for the coupled jack strokes).
-    period_s : float
+    control_period_s : float
         Control period [s].
     """
 
-    def __init__(self, config: EnvelopeConfig, limits: WorkspaceLimits, clamp: WorkspaceClamp, period_s: float) -> None:
+    def __init__(
+        self, config: EnvelopeConfig, limits: WorkspaceLimits, clamp: WorkspaceClamp, control_period_s: float
+    ) -> None:
         self.config = config
         # plain floats: the envelope runs every control period on 6-vectors, where scalar
         # arithmetic is several times faster than numpy's per-call overhead
@@ -205,8 +202,8 @@ class SafetyEnvelope:
         self._velocity = [float(v) for v in enforced.velocity]
         self._acceleration = [float(v) for v in enforced.acceleration]
         self._clamp = WorkspaceClamp(enforced, clamp.kinematics, config.position_fraction * clamp.half_stroke_m)
-        self._period = period_s
-        self._hold_steps = max(1, int(round(config.hold_fault_s / period_s)))
+        self._period = control_period_s
+        self._hold_steps = max(1, int(round(config.hold_fault_s / control_period_s)))
         self.reset(np.zeros(6))
 
     @property
@@ -217,6 +214,7 @@ class SafetyEnvelope:
     def reset(self, pose: np.ndarray) -> None:
         """Start at rest at ``pose`` with no fault."""
         self._pose = [float(v) for v in pose]
+        self._jacks = self._clamp.kinematics.jack_states(self._pose[2], self._pose[3], self._pose[4])
         self._rate = [0.0] * 6
         self._fault: str | None = None
         self._holding = 0
@@ -252,8 +250,8 @@ class SafetyEnvelope:
         DOF that reaches its interval is fixed there and the others take the rest.
         """
         stroke, t = self._clamp.half_stroke_m - _JACK_CLEARANCE_M, self._period
-        p, v = self._pose, self._rate
-        jacks = self._clamp.kinematics.jack_states(p[2], p[3], p[4])
+        v = self._rate
+        jacks = self._jacks  # at the current pose (kept from the end of the last period)
         vz, vr, vp = velocity[2], velocity[3], velocity[4]
         up, down, bind = [], [], False
         for e, dz, dr, dp in jacks:
@@ -286,13 +284,13 @@ class SafetyEnvelope:
         velocity[2:5] = column.tolist()
         return True
 
-    def filter(self, pose: np.ndarray, rate: np.ndarray, holding: bool = False) -> EnvelopeOutput:
-        """Let one request through, limited.
+    def filter(self, pose: np.ndarray, pose_rate: np.ndarray, holding: bool = False) -> EnvelopeOutput:
+        """Let one request through, limited (the items of the module docstring, in order).
 
         Parameters
         ----------
-        pose, rate : numpy.ndarray
-            Requested DOF pose (6,) [m, rad] and rate (6,) [m/s, rad/s].
+        pose, pose_rate : numpy.ndarray
+            Requested DOF pose (6,) [m, rad] and its rate (6,) [m/s, rad/s].
         holding : bool
             The algorithm reports that it is holding (its solver keeps failing).
 
@@ -302,13 +300,36 @@ class SafetyEnvelope:
             The setpoint for the plant and the interventions.
         """
         request = np.asarray(pose, dtype=float).tolist()
-        request_rate = np.asarray(rate, dtype=float).tolist()
+        request_rate = np.asarray(pose_rate, dtype=float).tolist()
+        self._watch(request, request_rate, holding)
+        rate, passed = self._end_rates(request, request_rate)  # items 1 to 3
+        column = rate[2:5]
+        jacks_braked = self._brake_jacks(rate, _BRAKING_SHARE * self._acceleration[2])  # item 4
+        target = self._end_poses(request, rate, passed, column)
+        jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
+        (e0, *_), (e1, *_), (e2, *_) = jacks  # extensions at the end pose (the next period's start)
+        s = self._clamp.half_stroke_m
+        stroke_clamped = not (-s <= e0 <= s and -s <= e1 <= s and -s <= e2 <= s)
+        if stroke_clamped:  # item 5, the last resort
+            target = self._scale_to_strokes(target, rate, passed)
+            jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
+        self._pose, self._rate, self._jacks = target, rate, jacks
+        intervened = [not ok for ok in passed]
+        limited = stroke_clamped or jacks_braked
+        return EnvelopeOutput(np.array(target), np.array(rate), np.array(intervened), limited, self._fault)
+
+    def _watch(self, request: list[float], request_rate: list[float], holding: bool) -> None:
+        """Latch the faults a request shows: too long on hold, or not finite."""
         self._holding = self._holding + 1 if holding else 0
         if self._holding >= self._hold_steps:
             self.trip(f"the cueing algorithm held its pose for {self.config.hold_fault_s} s (repeated solver failures)")
-        finite = math.isfinite(sum(request) + sum(request_rate))  # inf - inf and nan give nan
-        if not finite:
+        if not math.isfinite(sum(request) + sum(request_rate)):  # inf - inf and nan give nan
             self.trip("non-finite setpoint from the cueing algorithm")
+
+    def _end_rates(self, request: list[float], request_rate: list[float]) -> tuple[list[float], list[bool]]:
+        """Per DOF, the end velocity of this period and whether the request passes unchanged:
+        pass (item 1), else the approach (item 2; toward neutral after a fault), with the range
+        braking (item 3)."""
         t = self._period
         fault = self._fault is not None
         share = self.config.return_fraction if fault else 1.0
@@ -350,30 +371,38 @@ class SafetyEnvelope:
             want = hi if want > hi else lo if want < lo else want
             want = speed if want > speed else -speed if want < -speed else want
             v_new[i] = up if want > up else down if want < down else want
-        column = v_new[2:5]
-        jacks_braked = self._brake_jacks(v_new, _BRAKING_SHARE * self._acceleration[2])
+        return v_new, passed
+
+    def _end_poses(
+        self, request: list[float], rate: list[float], passed: list[bool], column: list[float]
+    ) -> list[float]:
+        """The pose at the end of the period: the request where it passed (and the jack braking
+        left its rate alone), else the parabola's end after the acceleration limit again (best
+        effort on the strokes), stopped on the end of the range if it would leave it. Updates
+        ``rate`` and ``passed`` in place."""
+        t, p, v = self._period, self._pose, self._rate
         target = [0.0] * 6
-        for i in range(6):  # the acceleration limit again (best effort on strokes), then the range
-            if passed[i] and (i < 2 or i > 4 or v_new[i] == column[i - 2]):
+        for i in range(6):
+            if passed[i] and (i < 2 or i > 4 or rate[i] == column[i - 2]):
                 target[i] = request[i]
                 continue
             passed[i] = False
             step = self._acceleration[i] * t
-            hi, lo, w = v[i] + step, v[i] - step, v_new[i]
-            v_new[i] = hi if w > hi else lo if w < lo else w
-            bound, x = self._position[i], p[i] + 0.5 * (v[i] + v_new[i]) * t
+            hi, lo, w = v[i] + step, v[i] - step, rate[i]
+            rate[i] = hi if w > hi else lo if w < lo else w
+            bound, x = self._position[i], p[i] + 0.5 * (v[i] + rate[i]) * t
             if x > bound or x < -bound:  # not reachable without a violation: stop on the end
-                x, v_new[i] = (bound if x > 0.0 else -bound), 0.0
+                x, rate[i] = (bound if x > 0.0 else -bound), 0.0
             target[i] = x
-        stroke_clamped = not self._clamp.within_strokes(target)
-        if stroke_clamped:  # the last resort
-            clamped = self._clamp.clamp(np.array(target)).applied.tolist()
-            for i in range(6):
-                if clamped[i] != target[i]:
-                    passed[i] = False
-                    v_new[i] = 2.0 * (clamped[i] - p[i]) / t - v[i]  # consistent with the parabola
-            target = clamped
-        intervened = [not ok for ok in passed]
-        out_rate = v_new
-        self._pose, self._rate = target, v_new
-        return EnvelopeOutput(np.array(target), np.array(out_rate), np.array(intervened), stroke_clamped or jacks_braked, self._fault)
+        return target
+
+    def _scale_to_strokes(self, target: list[float], rate: list[float], passed: list[bool]) -> list[float]:
+        """Item 5: the pose scaled toward neutral into the strokes, with the rates that stay on
+        the parabola (``rate`` and ``passed`` updated in place)."""
+        t, p, v = self._period, self._pose, self._rate
+        clamped = self._clamp.clamp(np.array(target)).applied.tolist()
+        for i in range(6):
+            if clamped[i] != target[i]:
+                passed[i] = False
+                rate[i] = 2.0 * (clamped[i] - p[i]) / t - v[i]  # consistent with the parabola
+        return clamped
