@@ -112,7 +112,9 @@ class PlatformPlant:
     actuator targets at every physics step: a cubic Hermite curve when the pose rate at
     the end of the period is given (velocity continuous across periods), else a straight
     line. With ``PlantConfig.feedforward`` the targets also carry the drives'
-    inverse-dynamics feedforward. The transport delay is MuJoCo's own actuator delay.
+    inverse-dynamics feedforward. The transport delay is MuJoCo's own actuator delay; when it
+    is at least one control period, a period's physics is one ``mj_step(nstep=substeps)``
+    and its targets are written into the delay lines afterwards (they are first read later).
     """
 
     def __init__(self, config: PlantConfig = PlantConfig(), limits: WorkspaceLimits = TABLE_1) -> None:
@@ -157,6 +159,27 @@ class PlatformPlant:
         self._sensor_flag = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self._last_target = np.zeros(len(ACTUATORS))
         self._last_rate = np.zeros(len(ACTUATORS))
+        self._late_write = self._history_layout(config)
+
+    def _history_layout(self, config: PlantConfig) -> tuple[int, np.ndarray, np.ndarray, int] | None:
+        """Where the servo targets of a period sit in MuJoCo's delay lines, when they can be
+        written there after the period's physics instead of into ``ctrl`` before each substep.
+
+        That is exact when the transport delay is at least one control period: a sample pushed
+        in a period is then first read in a later one (the reads lag by ``delay_steps - 0.5``
+        physics steps). MuJoCo keeps each actuator's line as ``[user, cursor, times (nsample),
+        values (nsample)]`` in ``data.history``, the cursor on the newest sample. Returns the
+        first actuator's cursor address, the (6, 1) addresses of the value blocks, the ring
+        offsets of the period's samples relative to the cursor and ``nsample``; or None (the
+        targets then go into ``ctrl`` substep by substep).
+        """
+        model = self.model
+        samples = model.actuator_history[self._actuators, 0]
+        addresses = model.actuator_historyadr[self._actuators]
+        if config.delay_steps < self._substeps or (addresses < 0).any() or len(set(samples.tolist())) != 1:
+            return None
+        n = int(samples[0])
+        return int(addresses[0]) + 1, (addresses + 2 + n)[:, None], np.arange(1 - self._substeps, 1), n
 
     @property
     def substeps(self) -> int:
@@ -272,9 +295,16 @@ class PlatformPlant:
         flags = options.disableflags
         options.disableflags = flags | self._sensor_flag
         try:
-            for target in self._targets:
-                ctrl[:] = target  # actuator order = ACTUATORS (checked at construction)
-                mujoco.mj_step(model, data)
+            if self._late_write is None:
+                for target in self._targets:
+                    ctrl[:] = target  # actuator order = ACTUATORS (checked at construction)
+                    mujoco.mj_step(model, data)
+            else:  # the period's targets are read only after it: write them into the delay lines after
+                cursor, values, ring, samples = self._late_write
+                mujoco.mj_step(model, data, nstep=self._substeps)
+                history = data.history
+                history[values + (int(history[cursor]) + ring) % samples] = self._targets.T
+                ctrl[:] = self._targets[-1]
         finally:
             options.disableflags = flags
         self._targets[:] = self._last_target  # hold if no new command arrives

@@ -252,3 +252,27 @@ def test_measured_acceleration_is_the_applied_one(plant):
         state = plant.step()
     assert state.acceleration[0] == pytest.approx(a, rel=0.005)
     assert state.eye_specific_force[0] == pytest.approx(a, rel=0.005)
+
+
+def test_delay_line_written_after_the_period_is_the_substep_loop_bit_for_bit():
+    """The servo targets written into MuJoCo's delay lines after a period's physics (one
+    ``mj_step(nstep=...)``) drive the rig exactly as setting ``ctrl`` before every substep."""
+    late, loop = PlatformPlant(), PlatformPlant()
+    assert late._late_write is not None
+    loop._late_write = None
+    rng = np.random.default_rng(12)
+    pose, rate = np.zeros(6), np.zeros(6)
+    late.reset(), loop.reset()
+    for _ in range(300):
+        rate = np.clip(rate + rng.normal(0.0, 0.05, 6) * TABLE_1.acceleration, -TABLE_1.velocity, TABLE_1.velocity) * 0.5
+        pose = np.clip(pose + 0.01 * rate, -0.5 * TABLE_1.position, 0.5 * TABLE_1.position)
+        late.command(pose, rate), loop.command(pose, rate)
+        a, b = late.step(), loop.step()
+        for field in ("pose", "pose_rate", "acceleration", "actuator_force", "eye_specific_force"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    np.testing.assert_array_equal(late.data.history, loop.data.history)
+
+
+def test_short_delays_keep_the_substep_loop():
+    assert PlatformPlant(PlantConfig(transport_delay_s=0.005))._late_write is None
+    assert PlatformPlant(PlantConfig(transport_delay_s=0.0))._late_write is None
