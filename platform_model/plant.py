@@ -145,17 +145,21 @@ class PlatformPlant:
         self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
         self._leg_sites = np.array([[model.site(f"{j}_base").id, model.site(f"{j}_top").id] for j in JACKS])
         self._substeps = config.substeps
-        self._basis, slope, curvature = _hermite_basis(self._substeps)
-        self._slope = slope / config.control_period_s
-        self._curvature = curvature / config.control_period_s**2
+        # the Hermite curve's value, velocity and acceleration at the substeps from one product
+        # with the knots (q0, v0, q1, v1): the period is folded into the basis
+        value, slope, curvature = _hermite_basis(self._substeps)
+        period = config.control_period_s
+        self._curve = np.vstack([value, slope / period, curvature / period**2]) * np.array([1.0, period, 1.0, period])
         self._kp = model.actuator_gainprm[self._actuators, 0].copy()
         self._kv = -model.actuator_biasprm[self._actuators, 2]
         self._mass = np.zeros((model.nv, model.nv))
         self._joint_order = np.argsort(self._qpos)  # qpos = pose[_joint_order]
         self._compliance = 1.0 / self._kp
+        self._damping = self._kv * self._compliance  # kv / kp [s]
         self._reference_data = mujoco.MjData(model)  # the rig at the setpoint (feedforward)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
         self._knots = np.zeros((4, len(ACTUATORS)))
+        self._curve_points = np.zeros((3 * self._substeps, len(ACTUATORS)))
         self._sensor_flag = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self._last_target = np.zeros(len(ACTUATORS))
         self._last_rate = np.zeros(len(ACTUATORS))
@@ -237,18 +241,27 @@ class PlatformPlant:
                 pose_rate = np.where(report.position_clamped, 0.0, pose_rate)
             rate = jacobian @ pose_rate
             start_rate = self._last_rate
-        knots = self._knots
-        knots[0], knots[1], knots[2], knots[3] = self._last_target, period * start_rate, target, period * rate
-        np.matmul(self._basis, knots, out=self._targets)
+        knots, n = self._knots, self._substeps
+        knots[0], knots[1], knots[2], knots[3] = self._last_target, start_rate, target, rate
+        points = np.matmul(self._curve, knots, out=self._curve_points)  # value, velocity, acceleration
+        targets = self._targets
         if self.config.feedforward:
-            self._targets += self._feedforward(report.applied, rate, jacobian, self._slope @ knots, self._curvature @ knots)
-        np.minimum(np.maximum(self._targets, self._ctrl_low, out=self._targets), self._ctrl_high, out=self._targets)
+            offsets = self._feedforward(report.applied, rate, jacobian, points[n : 2 * n], points[2 * n :])
+            np.add(points[:n], offsets, out=targets)
+        else:
+            targets[:] = points[:n]
+        np.minimum(np.maximum(targets, self._ctrl_low, out=targets), self._ctrl_high, out=targets)
         self._last_target = target
         self._last_rate = rate
         return report
 
     def _feedforward(
-        self, pose: np.ndarray, actuator_rate: np.ndarray, jacobian: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+        self,
+        pose: np.ndarray,
+        actuator_rate: np.ndarray,
+        jacobian: np.ndarray,
+        velocity: np.ndarray,
+        acceleration: np.ndarray,
     ) -> np.ndarray:
         """Target offsets of the inverse-dynamics feedforward (:class:`PlantConfig`).
 
@@ -275,7 +288,7 @@ class PlatformPlant:
             Coriolis and centrifugal forces of the DOF joints (gravity is compensated on the
             moving bodies).
         """
-        # f_a = J^-T (M J^-1 a + c), in the joints' order (the rows of J^-1 permuted)
+        # f_a = J^-T (M J^-1 a + c) = M_a a + c_a, in the joints' order (the rows of J^-1 permuted)
         model, ref, order = self.model, self._reference_data, self._joint_order
         inverse = self.kinematics.inverse_jacobian(jacobian)[order]
         ref.qpos[:] = pose[order]  # the DOF joints are the pose coordinates
@@ -283,10 +296,14 @@ class PlatformPlant:
         mujoco.mj_fwdPosition(model, ref)
         mujoco.mj_fwdVelocity(model, ref)
         mujoco.mj_fullM(model, ref, self._mass)
-        wrench = self._mass @ (inverse @ acceleration.T)
-        wrench += (ref.qfrc_bias - ref.qfrc_gravcomp)[:, None]
-        force = inverse.T @ wrench
-        return (velocity * self._kv + force.T) * self._compliance
+        transpose = inverse.T
+        mass = transpose @ (self._mass @ inverse)  # M_a, symmetric
+        bias = transpose @ (ref.qfrc_bias - ref.qfrc_gravcomp)  # c_a
+        force = acceleration @ mass  # one row per substep (M_a a)^T
+        force += bias
+        force *= self._compliance
+        force += velocity * self._damping
+        return force
 
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""
