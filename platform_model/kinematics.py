@@ -100,6 +100,7 @@ class RigKinematics:
             for anchor, offset in zip(geometry.top_anchors, offsets)
         ]
         self._neutral = tuple(float(v) for v in self.neutral_lengths)
+        self._last: tuple[tuple[float, float, float], list[tuple]] | None = None  # the last pass with derivatives
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> "RigKinematics":
@@ -110,8 +111,13 @@ class RigKinematics:
         """Per jack: length, and with ``derivatives`` d(length)/d(z, roll, pitch).
 
         The top anchor ``a`` (cockpit frame) sits at ``pivot + (0, 0, z) + Ry(pitch) Rx(roll) a``
-        in the turntable frame; the leg runs from the base anchor to it.
+        in the turntable frame; the leg runs from the base anchor to it. The last pass with
+        derivatives is kept: the envelope evaluates the setpoint it lets through, and the plant
+        then evaluates the same pose (a pure function of the three floats, so reusing it is exact).
         """
+        key = (z, roll, pitch)
+        if derivatives and self._last is not None and self._last[0] == key:
+            return self._last[1]
         cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
         out = []
         for (ax, ay, az), (dx, dy, dz) in self._legs_data:
@@ -129,6 +135,8 @@ class RigKinematics:
             d_roll = ((lx * sp + lz * cp) * u - ly * w) / length
             d_pitch = (lx * (-sp * ax + cp * w) + lz * (-cp * ax - sp * w)) / length
             out.append((length, lz / length, d_roll, d_pitch))
+        if derivatives:
+            self._last = (key, out)
         return out
 
     def jack_lengths(self, pose: np.ndarray) -> np.ndarray:

@@ -60,3 +60,15 @@ def test_neutral_pose_has_neutral_lengths(model):
     kin = RigKinematics.from_model(model)
     np.testing.assert_allclose(kin.jack_extensions(np.zeros(6)), 0.0, atol=1e-15)
     np.testing.assert_allclose(kin.neutral_lengths, 0.65)
+
+
+def test_the_kept_pass_is_the_fresh_one(model):
+    """The last evaluation with derivatives is reused only for the same (z, roll, pitch)."""
+    kept, fresh = RigKinematics.from_model(model), RigKinematics.from_model(model)
+    poses = random_poses(30, seed=3)
+    for a, b in zip(poses, poses[1:]):
+        kept.jack_states(float(a[2]), float(a[3]), float(a[4]))  # the envelope's pass
+        for pose in (a, b):  # the same pose (kept), then another (not stale)
+            for got, want in zip(kept.evaluate(pose), RigKinematics.from_model(model).evaluate(pose)):
+                np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(kept.jack_extensions(a), fresh.jack_extensions(a))
