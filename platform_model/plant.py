@@ -311,14 +311,21 @@ class PlatformPlant:
         # sensors are read once per period: skip them in the substeps, compute them at the end
         flags = options.disableflags
         options.disableflags = flags | self._sensor_flag
+        # The first substep starts from the state the last mj_forward (end of the last period, or
+        # reset) evaluated: its position and velocity stages stand, mj_step2 does the rest
+        # (actuation, acceleration, integration) - the same arithmetic as mj_step, bit for bit.
         try:
             if self._late_write is None:
-                for target in self._targets:
-                    ctrl[:] = target  # actuator order = ACTUATORS (checked at construction)
+                ctrl[:] = self._targets[0]  # actuator order = ACTUATORS (checked at construction)
+                mujoco.mj_step2(model, data)
+                for target in self._targets[1:]:
+                    ctrl[:] = target
                     mujoco.mj_step(model, data)
             else:  # the period's targets are read only after it: write them into the delay lines after
                 cursor, values, ring, samples = self._late_write
-                mujoco.mj_step(model, data, nstep=self._substeps)
+                mujoco.mj_step2(model, data)
+                if self._substeps > 1:
+                    mujoco.mj_step(model, data, nstep=self._substeps - 1)
                 history = data.history
                 history[values + (int(history[cursor]) + ring) % samples] = self._targets.T
                 ctrl[:] = self._targets[-1]

@@ -1,5 +1,6 @@
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -256,21 +257,36 @@ def test_measured_acceleration_is_the_applied_one(plant):
 
 def test_delay_line_written_after_the_period_is_the_substep_loop_bit_for_bit():
     """The servo targets written into MuJoCo's delay lines after a period's physics (one
-    ``mj_step(nstep=...)``) drive the rig exactly as setting ``ctrl`` before every substep."""
+    ``mj_step(nstep=...)``) drive the rig exactly as setting ``ctrl`` before every substep, and
+    both exactly as plain ``mj_step`` calls (the plant starts each period with ``mj_step2``)."""
     late, loop = PlatformPlant(), PlatformPlant()
     assert late._late_write is not None
     loop._late_write = None
+    plain = mujoco.MjData(loop.model)
     rng = np.random.default_rng(12)
     pose, rate = np.zeros(6), np.zeros(6)
     late.reset(), loop.reset()
+    mujoco.mj_setState(loop.model, plain, *_full_state(loop))
     for _ in range(300):
         rate = np.clip(rate + rng.normal(0.0, 0.05, 6) * TABLE_1.acceleration, -TABLE_1.velocity, TABLE_1.velocity) * 0.5
         pose = np.clip(pose + 0.01 * rate, -0.5 * TABLE_1.position, 0.5 * TABLE_1.position)
         late.command(pose, rate), loop.command(pose, rate)
+        for target in loop._targets:
+            plain.ctrl[:] = target
+            mujoco.mj_step(loop.model, plain)
         a, b = late.step(), loop.step()
+        np.testing.assert_array_equal(plain.qpos, loop.data.qpos)
+        np.testing.assert_array_equal(plain.qvel, loop.data.qvel)
         for field in ("pose", "pose_rate", "acceleration", "actuator_force", "eye_specific_force"):
             np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
     np.testing.assert_array_equal(late.data.history, loop.data.history)
+
+
+def _full_state(plant):
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(plant.model, spec))
+    mujoco.mj_getState(plant.model, plant.data, state, spec)
+    return state, spec
 
 
 def test_short_delays_keep_the_substep_loop():
