@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -151,8 +152,7 @@ class EnvelopeConfig:
         return replace(strokes, bound=tuple(self.position_fraction * b for b in strokes.bound))
 
 
-@dataclass(frozen=True)
-class EnvelopeOutput:
+class EnvelopeOutput(NamedTuple):
     """The setpoint the envelope lets through, and what it did.
 
     Parameters

@@ -17,7 +17,7 @@ so it reads ``f_z = +9.81`` at rest.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -30,8 +30,7 @@ from platform_model.rig import ACTUATORS, DOF_JOINTS, JACKS, MOVING_BODIES, SENS
 from platform_model.workspace import ClampReport, WorkspaceClamp
 
 
-@dataclass(frozen=True)
-class PlantState:
+class PlantState(NamedTuple):
     """Measured state of the platform at the end of a control period.
 
     Parameters
@@ -341,16 +340,16 @@ class PlatformPlant:
         data = self.data
         eye = data.sensordata[self._sensor_span].copy()
         n = len(ACTUATORS)
-        return PlantState(
-            time_s=float(data.time),
-            pose=data.qpos[self._qpos],
-            pose_rate=data.qvel[self._dof],
-            acceleration=data.qacc[self._dof],
-            actuator_position=data.actuator_length[:n].copy(),
-            actuator_force=data.actuator_force[:n].copy(),
-            eye_specific_force=eye[0:3],
-            eye_angular_velocity=eye[3:6],
-            eye_orientation=eye[6:10],
+        return PlantState(  # positional, in the field order: time, pose, rate, acceleration, actuators, eye
+            float(data.time),
+            data.qpos[self._qpos],
+            data.qvel[self._dof],
+            data.qacc[self._dof],
+            data.actuator_length[:n].copy(),
+            data.actuator_force[:n].copy(),
+            eye[0:3],
+            eye[3:6],
+            eye[6:10],
         )
 
     def body_frames(self) -> tuple[np.ndarray, np.ndarray]:

@@ -9,7 +9,7 @@ fault handling, belong to the safety envelope in front of the plant
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,9 +17,7 @@ from platform_model.kinematics import RigKinematics
 from platform_model.limits import DOF_NAMES, WorkspaceLimits
 
 
-
-@dataclass(frozen=True)
-class ClampReport:
+class ClampReport(NamedTuple):
     """What the workspace clamp did to one pose setpoint.
 
     Parameters
