@@ -158,7 +158,10 @@ class TraceWriter:
         self.path = Path(path)
         self._finish = finish
         self._schema = pa.schema([pa.field(c.name, pa.float64(), metadata={"unit": c.unit}) for c in COLUMNS], metadata=metadata)
-        self._writer = pq.ParquetWriter(self.path, self._schema)
+        # dictionary encoding only where values repeat (the unitless counts and flags): on the
+        # measured signals it found nothing to share and cost 60 % of the write
+        discrete = [c.name for c in COLUMNS if c.unit == "-"]
+        self._writer = pq.ParquetWriter(self.path, self._schema, use_dictionary=discrete)
         self._chunk = np.empty((chunk_rows, len(COLUMNS)))
         self._filled = 0
         self.rows_written = 0
