@@ -149,8 +149,7 @@ class MpcCueing:
         # a slice when the kinematic states are contiguous (they are: python-control puts the
         # kinematics block first), which is cheaper than fancy indexing every step
         self._kin = slice(int(kin[0]), int(kin[-1]) + 1) if np.array_equal(kin, np.arange(kin[0], kin[-1] + 1)) else kin
-        self._f = np.zeros(self.qp.n)
-        self._f[self.qp.n_moves :] = self.qp.slack_cost
+        self._vectors = np.zeros(self._lin.vectors.shape[0])  # [f; row offsets], written in place
         self._lower = np.zeros(self.qp.rows.shape[0])
         self._upper = np.zeros(self.qp.rows.shape[0])
         tau = config.feedback_time_constant_s
@@ -175,6 +174,14 @@ class MpcCueing:
         to_f[:, nx:] += qp.gain_input
         to_offset = qp.offset_state @ augment
         to_offset[:, nx:] += qp.offset_input
+        # [f; row offsets] = vectors @ [z; r; 1]: the reference term and the slacks' constant cost too
+        gain = qp.gain_preview if config.preview else qp.gain_reference
+        nz = to_f.shape[1]  # z = [x; u(k-1)]
+        vectors = np.zeros((qp.n + to_offset.shape[0], nz + gain.shape[1] + 1))
+        vectors[:nd, :nz] = to_f
+        vectors[:nd, nz:-1] = -gain
+        vectors[nd : qp.n, -1] = qp.slack_cost
+        vectors[qp.n :, :nz] = to_offset
         pose_rows = np.r_[np.arange(POSITIONS.start, POSITIONS.stop), np.arange(ANGLES.start, ANGLES.stop)]
         first = np.vstack([pred.free[0][pose_rows], pred.free[0][VELOCITIES]]) @ augment  # y(k+1) rows
         command_z = np.zeros((18, nx + 6))  # pose (6), pose rate (6), u(k) (6)
@@ -188,7 +195,7 @@ class MpcCueing:
         command_m[12:] = pred.inputs[0]
         return _Linearisation(
             yaw, model, pred, qp, back_state, back_input, augment,
-            vectors=np.vstack([to_f, to_offset]),  # -> [f; row offsets]
+            vectors=vectors,
             command_z=command_z, command_m=command_m,
             propagate=np.hstack([model.a, model.b]),  # x(k+1) = [A B] [x; u(k)]
         )
@@ -252,7 +259,12 @@ class MpcCueing:
     def reset(self, feedback: PlatformFeedback) -> None:
         """Start from the measured state with the perception at rest."""
         nx = self.model.n_states
-        self._state = np.zeros(nx + 6)  # z = [x (model state); u(k-1)]
+        # [z; r; 1], z = [x (model state); u(k-1)] and r the reference (held, or the preview)
+        self._products = np.zeros(self._lin.vectors.shape[1])
+        self._products[-1] = 1.0
+        self._state = self._products[: nx + 6]
+        held = (self.config.prediction_horizon, 6) if self.config.preview else (6,)
+        self._reference_slot = self._products[nx + 6 : -1].reshape(held)  # a view
         self._x, self._u_prev = self._state[:nx], self._state[nx:]  # views
         self._x[self._kin] = self._kinematic_state(feedback)
         self._commanded = np.tile(self._x[self._kin], (self._delay + 1, 1))  # ring: k-L .. k
@@ -314,7 +326,8 @@ class MpcCueing:
         ref = self._reference(reference)
         z, x = self._state, self._x
         if self._composed:
-            f, lower, upper = self._composed_vectors(z, ref)
+            self._reference_slot[...] = ref  # a held (6,) reference fills the preview's rows alike
+            f, lower, upper = self._composed_vectors()
         else:
             x_aug = self.augmented_state(x)
             f = self.qp.linear_term(x_aug, self._u_prev, ref)
@@ -341,26 +354,22 @@ class MpcCueing:
         else:  # the trapezoidal integral of the rates (item 4 of the module docstring)
             pose = self._last_pose + (0.5 * self.config.control_period_s) * (self._last_rate + rate)
         self._last_pose, self._last_rate = pose, rate
-        x[:] = self._lin.propagate @ np.concatenate((x, u_now))  # the model, driven by what was applied
         self._u_prev[:] = u_now
+        x[:] = self._lin.propagate @ z  # the model, driven by what was applied: z = [x; u(k)] now
         if status == StepStatus.HOLD:  # the command stands still: so does the model
             x[self._kin] = self._kinematic_state(PlatformFeedback(pose, rate))
         self._commanded[self._oldest] = x[self._kin]
         self._oldest = (self._oldest + 1) % len(self._commanded)
         return CueCommand(pose, rate, status, solution.solve_time_s, solution.iterations)
 
-    def _composed_vectors(self, z: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """f and the row bounds with one matrix product (see :meth:`_compose`)."""
-        nd = self.qp.n_moves
-        w = self._lin.vectors @ z
-        if reference.ndim == 1:
-            np.subtract(w[:nd], self.qp.gain_reference @ reference, out=self._f[:nd])
-        else:
-            np.subtract(w[:nd], self.qp.gain_preview @ reference.ravel(), out=self._f[:nd])
-        offset = w[nd:]
-        np.subtract(self.qp.lower_limit, offset, out=self._lower)
-        np.subtract(self.qp.upper_limit, offset, out=self._upper)
-        return self._f, self._lower, self._upper
+    def _composed_vectors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """f and the row bounds with one matrix product on ``[z; r; 1]`` (see :meth:`_linearise`)."""
+        qp = self._lin.qp
+        w = np.matmul(self._lin.vectors, self._products, out=self._vectors)
+        offset = w[qp.n :]
+        np.subtract(qp.lower_limit, offset, out=self._lower)
+        np.subtract(qp.upper_limit, offset, out=self._upper)
+        return w[: qp.n], self._lower, self._upper
 
     def _from_plan(self, age: int) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:
         """Pose, pose rate and current input from the last good plan, ``age`` steps later."""

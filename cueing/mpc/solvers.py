@@ -191,8 +191,8 @@ class DaqpActiveSet:
     def solve(self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> QPSolution:
         problem = self._problem
         n = problem.n
-        problem.upper[n:] = np.minimum(upper, _DAQP_INF)
-        problem.lower[n:] = np.maximum(lower, -_DAQP_INF)
+        np.minimum(upper, _DAQP_INF, out=problem.upper[n:])
+        np.maximum(lower, -_DAQP_INF, out=problem.lower[n:])
         start = time.perf_counter()
         if problem.model is None:
             problem.model = self._daqp.Model()
