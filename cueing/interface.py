@@ -12,8 +12,7 @@ Nothing here knows about MuJoCo or the mechanism.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -29,8 +28,7 @@ class StepStatus(enum.IntEnum):
     """The solver kept failing beyond the previous plan; the pose is held."""
 
 
-@dataclass(frozen=True)
-class CueReference:
+class CueReference(NamedTuple):
     """What the driver should feel, at one control step.
 
     Parameters
@@ -51,8 +49,7 @@ class CueReference:
     preview_perceived: np.ndarray | None = None
 
 
-@dataclass(frozen=True)
-class PlatformFeedback:
+class PlatformFeedback(NamedTuple):
     """Measured platform state given to the algorithm.
 
     Parameters
@@ -67,8 +64,7 @@ class PlatformFeedback:
     pose_rate: np.ndarray
 
 
-@dataclass(frozen=True)
-class CueCommand:
+class CueCommand(NamedTuple):
     """The algorithm's output for one control period.
 
     Parameters

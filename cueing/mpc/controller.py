@@ -203,8 +203,10 @@ class MpcCueing:
     def _follow_yaw(self) -> None:
         """Switch to the linearisation of the model's yaw bin (hysteresis: a quarter bin past its edge)."""
         width = self._bin_width
+        if width is None:
+            return
         yaw = float(self._x[self._kin][KINEMATIC_STATES.index("yaw")])
-        if width is None or abs(yaw - self._bin * width) <= 0.75 * width:
+        if abs(yaw - self._bin * width) <= 0.75 * width:
             return
         self._bin = int(round(yaw / width))
         if self._bin not in self._linearisations:

@@ -20,7 +20,7 @@ import enum
 import hashlib
 import time
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -35,8 +35,7 @@ class QPStatus(enum.IntEnum):
     OTHER = 4
 
 
-@dataclass(frozen=True)
-class QPSolution:
+class QPSolution(NamedTuple):
     """Result of one solve.
 
     Parameters
