@@ -203,6 +203,13 @@ class SafetyEnvelope:
         self._acceleration = [float(v) for v in enforced.acceleration]
         self._clamp = WorkspaceClamp(enforced, clamp.kinematics, config.position_fraction * clamp.half_stroke_m)
         self._period = control_period_s
+        t = control_period_s
+        # per DOF, for the pass test: a_max, v_max, range, 2 b and the sampled stop's margin b T^2 / 8
+        # (braking at b = 0.85 a_max)
+        self._dofs = [
+            (a, v, p, 2.0 * (_BRAKING_SHARE * a), 0.125 * (_BRAKING_SHARE * a) * t * t)
+            for a, v, p in zip(self._acceleration, self._velocity, self._position)
+        ]
         self._hold_steps = max(1, int(round(config.hold_fault_s / control_period_s)))
         self.reset(np.zeros(6))
 
@@ -336,17 +343,16 @@ class SafetyEnvelope:
         p, v = self._pose, self._rate
         v_new = [0.0] * 6
         passed = [False] * 6
-        for i in range(6):
-            accel, speed, bound = self._acceleration[i], self._velocity[i], self._position[i]
-            brake = _BRAKING_SHARE * accel  # the sampled stop needs up to 10 % more in its last steps
+        for i, (accel, speed, bound, two_brake, margin) in enumerate(self._dofs):
+            # (braking at b: the sampled stop needs up to 10 % more in its last steps)
             if not fault:
                 g, r = request[i], request_rate[i]
                 room_up, room_down = bound - g, bound + g
                 if (
                     -bound <= g <= bound
                     and _segment_within(p[i], v[i], g, r, accel, speed, t)
-                    and (r <= 0.0 or r * r / (2.0 * brake) + 0.125 * brake * t * t <= room_up)
-                    and (r >= 0.0 or r * r / (2.0 * brake) + 0.125 * brake * t * t <= room_down)
+                    and (r <= 0.0 or r * r / two_brake + margin <= room_up)
+                    and (r >= 0.0 or r * r / two_brake + margin <= room_down)
                 ):
                     passed[i] = True
                     v_new[i] = r

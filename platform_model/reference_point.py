@@ -54,7 +54,9 @@ class ReferencePoint:
     def _shift(self, pose: np.ndarray, pose_rate: np.ndarray, sign: float) -> tuple[np.ndarray, np.ndarray]:
         """``pose[:3] + sign (R r - r)`` and ``pose_rate[:3] + sign omega x (R r)``; NaN for a
         non-finite orientation (``cos(inf)`` has no value), so that the fault shows."""
-        roll, pitch, yaw = float(pose[3]), float(pose[4]), float(pose[5])
+        out_pose = np.asarray(pose, dtype=float).tolist()  # plain floats, one array each at the end
+        out_rate = np.asarray(pose_rate, dtype=float).tolist()
+        roll, pitch, yaw = out_pose[3], out_pose[4], out_pose[5]
         if not math.isfinite(roll + pitch + yaw):
             return np.full(6, np.nan), np.full(6, np.nan)
         cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
@@ -63,16 +65,14 @@ class ReferencePoint:
         lx = cy * cp * rx + (cy * sp * sr - sy * cr) * ry + (cy * sp * cr + sy * sr) * rz
         ly = sy * cp * rx + (sy * sp * sr + cy * cr) * ry + (sy * sp * cr - cy * sr) * rz
         lz = -sp * rx + cp * sr * ry + cp * cr * rz
-        wx, wy, wz = _angular_velocity(pitch, yaw, float(pose_rate[3]), float(pose_rate[4]), float(pose_rate[5]))
-        out_pose = np.array(pose, dtype=float)
-        out_rate = np.array(pose_rate, dtype=float)
+        wx, wy, wz = _angular_velocity(pitch, yaw, out_rate[3], out_rate[4], out_rate[5])
         out_pose[0] += sign * (lx - rx)
         out_pose[1] += sign * (ly - ry)
         out_pose[2] += sign * (lz - rz)
         out_rate[0] += sign * (wy * lz - wz * ly)
         out_rate[1] += sign * (wz * lx - wx * lz)
         out_rate[2] += sign * (wx * ly - wy * lx)
-        return out_pose, out_rate
+        return np.array(out_pose), np.array(out_rate)
 
     def to_dof(self, pose: np.ndarray, pose_rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference-point pose and rate -> DOF pose and rate.
