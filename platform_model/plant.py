@@ -164,7 +164,7 @@ class PlatformPlant:
         self._last_rate = np.zeros(len(ACTUATORS))
         self._late_write = self._history_layout(config)
 
-    def _history_layout(self, config: PlantConfig) -> tuple[int, np.ndarray, np.ndarray, int] | None:
+    def _history_layout(self, config: PlantConfig) -> tuple[int, np.ndarray] | None:
         """Where the servo targets of a period sit in MuJoCo's delay lines, when they can be
         written there after the period's physics instead of into ``ctrl`` before each substep.
 
@@ -172,9 +172,9 @@ class PlatformPlant:
         in a period is then first read in a later one (the reads lag by ``delay_steps - 0.5``
         physics steps). MuJoCo keeps each actuator's line as ``[user, cursor, times (nsample),
         values (nsample)]`` in ``data.history``, the cursor on the newest sample. Returns the
-        first actuator's cursor address, the (6, 1) addresses of the value blocks, the ring
-        offsets of the period's samples relative to the cursor and ``nsample``; or None (the
-        targets then go into ``ctrl`` substep by substep).
+        first actuator's cursor address and, for each cursor value, the addresses of the
+        period's samples, (nsample, actuators, substeps); or None (the targets then go into
+        ``ctrl`` substep by substep).
         """
         model = self.model
         samples = model.actuator_history[self._actuators, 0]
@@ -182,7 +182,8 @@ class PlatformPlant:
         if config.delay_steps < self._substeps or (addresses < 0).any() or len(set(samples.tolist())) != 1:
             return None
         n = int(samples[0])
-        return int(addresses[0]) + 1, (addresses + 2 + n)[:, None], np.arange(1 - self._substeps, 1), n
+        ring = np.arange(n)[:, None, None] + np.arange(1 - self._substeps, 1)  # cursor, then substeps
+        return int(addresses[0]) + 1, (addresses + 2 + n)[:, None] + ring % n
 
     @property
     def substeps(self) -> int:
@@ -321,12 +322,12 @@ class PlatformPlant:
                     ctrl[:] = target
                     mujoco.mj_step(model, data)
             else:  # the period's targets are read only after it: write them into the delay lines after
-                cursor, values, ring, samples = self._late_write
+                cursor, addresses = self._late_write
                 mujoco.mj_step2(model, data)
                 if self._substeps > 1:
                     mujoco.mj_step(model, data, nstep=self._substeps - 1)
                 history = data.history
-                history[values + (int(history[cursor]) + ring) % samples] = self._targets.T
+                history[addresses[int(history[cursor])]] = self._targets.T
                 ctrl[:] = self._targets[-1]
         finally:
             options.disableflags = flags
