@@ -11,9 +11,10 @@ A scenario file has these tables (all optional but ``[source]``)::
     path = ""                    # lap: empty = the embedded default lap
 
     [scaling]                    # scenarios.targets.CueScaling
-    [algorithm]                  # type = mpc | washout; reference_point = eye | pivot
+    [algorithm]                  # type = mpc | washout | optimal; reference_point = eye | pivot
     [algorithm.mpc]              # cueing.mpc.config.MpcConfig (nested: weights, vestibular)
     [algorithm.washout]          # cueing.washout.WashoutConfig
+    [algorithm.optimal]          # cueing.optimal.config.OptimalConfig (nested: mpc)
     [plant]                      # platform_model.config.PlantConfig
     [envelope]                   # scenarios.envelope.EnvelopeConfig
     [output]                     # record = true (write run.rrd)
@@ -34,6 +35,8 @@ from cueing.interface import CueingAlgorithm
 from cueing.mpc.config import MpcConfig
 from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import BACKENDS, available_backends
+from cueing.optimal.algorithm import OptimalCueing
+from cueing.optimal.config import OptimalConfig
 from cueing.washout import ClassicalWashout, WashoutConfig
 from platform_model.config import PlantConfig
 from platform_model.limits import ReferenceWorkspace
@@ -102,7 +105,28 @@ class WashoutSpec:
         return ClassicalWashout(self.config, period_s)
 
 
-ALGORITHMS: dict[str, type] = {"mpc": MpcSpec, "washout": WashoutSpec}
+@dataclass(frozen=True)
+class OptimalSpec:
+    """The offline optimum of the MPC's problem (the whole target known in advance).
+
+    Parameters
+    ----------
+    config : OptimalConfig
+        The MPC whose problem is solved (``[algorithm.optimal.mpc]``) and the windowing.
+    """
+
+    config: OptimalConfig = field(default_factory=OptimalConfig)
+
+    def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
+        """The optimum for this workspace."""
+        if abs(self.config.period_s - period_s) > 1e-12:
+            raise InputError(
+                f"algorithm.optimal.mpc.control_period_s ({self.config.period_s}) differs from the plant's ({period_s})"
+            )
+        return OptimalCueing(self.config, workspace)
+
+
+ALGORITHMS: dict[str, type] = {"mpc": MpcSpec, "washout": WashoutSpec, "optimal": OptimalSpec}
 """Algorithm specifications by the name used in ``[algorithm] type``."""
 
 
@@ -120,7 +144,7 @@ class Scenario:
         The vehicle motion (a lap file or a synthetic manoeuvre).
     scaling : CueScaling
         Vehicle-to-target scaling.
-    algorithm : MpcSpec or WashoutSpec
+    algorithm : MpcSpec, WashoutSpec or OptimalSpec
         The cueing algorithm.
     reference_point : {"eye", "pivot"}
         The point whose motion the algorithm plans: the driver's eye (default) or the
