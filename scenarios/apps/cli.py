@@ -100,6 +100,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return bench_main(args)
 
 
+def _cmd_freqresp(args: argparse.Namespace) -> int:
+    from scenarios.apps.freqresp import main as freqresp_main
+
+    return freqresp_main(args, progress=lambda line: console.print(f"freqresp: {line}"))
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
     parser = argparse.ArgumentParser(prog="cuebench", description="Virtual motion-platform testbench for motion cueing.")
@@ -133,6 +139,13 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--dump-qp", metavar="FILE.npz", help="write the QPs of a default-lap run for other solvers")
     bench.add_argument("--quick", action="store_true", help="shorter runs (a smoke test, not a measurement)")
     bench.set_defaults(handler=_cmd_bench)
+
+    from scenarios.apps.freqresp import add_arguments as freqresp_arguments
+
+    freq = sub.add_parser("freqresp", help="OMCT-style frequency response of the whole chain (Bode plots, table, JSON)")
+    scenario_args(freq)
+    freqresp_arguments(freq)
+    freq.set_defaults(handler=_cmd_freqresp)
     return parser
 
 
