@@ -21,7 +21,7 @@ import numpy as np
 from cueing.interface import CueCommand, CueReference, PlatformFeedback, StepStatus
 from cueing.mpc.controller import qp_bounds
 from cueing.optimal.config import OptimalConfig
-from cueing.optimal.problem import SparseProblem, WindowPlan
+from cueing.optimal.problem import SparseProblem, WindowPlan, delayed_reference
 from cueing.perception_model import build_perception_model
 from platform_model.limits import ReferenceWorkspace
 
@@ -88,11 +88,9 @@ class OptimalCueing:
         window = self.config.window_steps or self.preview_steps
         steps = len(target) if end_visible else window
         keep = steps if end_visible or self.config.keep_steps is None else self.config.keep_steps
-        # y at step k + j + 1 answers the target at k + j + 1 + delay (held at the last known value)
-        index = np.minimum(np.arange(1, steps + 1) + self._delay, len(target) - 1)
         k = self._step
         u_prev = self._inputs[-1] if len(self._inputs) else np.zeros(6)
-        plan = self._problem(steps).solve(target[index], self._states[k], u_prev)
+        plan = self._problem(steps).solve(delayed_reference(target, steps, self._delay), self._states[k], u_prev)
         self._inputs = np.vstack([self._inputs[:k], plan.inputs[:keep]])
         self._states = np.vstack([self._states[: k + 1], plan.states[1 : keep + 1]])
         self._complete = end_visible

@@ -18,8 +18,9 @@ Constraints at EVERY step, the MPC's :func:`cueing.mpc.controller.qp_bounds` (wo
 times the margin, tilt-rate limit): the pose rows (DOF positions and jack strokes) and the
 translational velocities of ``x_{j+1}``, the acceleration rows over ``(a_j, (w_j - w_{j-1}) / T)``,
 the angular acceleration ``|w_j - w_{j-1}| <= alpha_max T`` and the roll, pitch, yaw rates.
-They are hard: from a state inside them, zero input is always feasible for the position
-rows, so no slack is needed.
+They are hard (no slack): from rest, where a run starts, zero input is feasible; a window
+that starts from a moving state (windowed solves) relies on the overlap to leave room to
+brake, and a QP PIQP does not solve raises an error rather than reaching the plant.
 
 PIQP's sparse interior-point solver is used because it is already a dependency, takes
 two-sided rows and simple bounds directly, and factorises the banded KKT system (sparse
@@ -54,9 +55,7 @@ class WindowPlan:
     iterations : int
         PIQP iterations.
     solve_time_s : float
-        Wall time to build and solve the QP [s].
-    solved : bool
-        Whether PIQP reported the problem solved.
+        Wall time to set up and solve the QP [s].
     """
 
     inputs: np.ndarray
@@ -64,7 +63,6 @@ class WindowPlan:
     objective: float
     iterations: int
     solve_time_s: float
-    solved: bool
 
 
 def output_weights(weights: MpcWeights, horizon: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -92,6 +90,11 @@ def output_reference(perceived: np.ndarray, n_outputs: int) -> np.ndarray:
     ref = np.zeros((len(perceived), n_outputs))
     ref[:, : perceived.shape[1]] = perceived
     return ref
+
+
+def delayed_reference(target: np.ndarray, steps: int, delay: int) -> np.ndarray:
+    """``r_1 .. r_steps``: the perceived target (N, 6) read ``delay`` steps ahead, held at its last value."""
+    return target[np.minimum(np.arange(1, steps + 1) + delay, len(target) - 1)]
 
 
 def simulate(model: PerceptionModel, inputs: np.ndarray, x0: np.ndarray, u_prev: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -251,12 +254,12 @@ class SparseProblem:
         first_move[:6] = u_prev  # the move of u_0 is u_0 - u_prev
         linear -= 2.0 * self._moves.T @ (np.tile(self._gam, k) * first_move)
         rhs = np.zeros(k * nx)
-        rhs[:nx] = self.model.a @ x0 + 0.0  # x_1 - B u_0 = A x0
+        rhs[:nx] = self.model.a @ x0  # x_1 - B u_0 = A x0
         ones = np.ones(k * (self._n_pose + self._n_acc + 3))
         lower, upper = -ones.copy(), ones.copy()
-        shift = np.zeros_like(ones)  # rows of step 0 that read u_{-1}
-        shift[self._n_pose : self._n_pose + self._n_acc] = -self._acc_prev_w @ u_prev[3:]
-        start_w = k * (self._n_pose + self._n_acc)
+        shift = np.zeros_like(ones)  # rows of step 0 that read u_{-1} (rows: all pose, all acceleration, all moves)
+        start_acc, start_w = k * self._n_pose, k * (self._n_pose + self._n_acc)
+        shift[start_acc : start_acc + self._n_acc] = -self._acc_prev_w @ u_prev[3:]
         shift[start_w : start_w + 3] = u_prev[3:] / self._alpha_step
         lower += shift
         upper += shift
@@ -271,4 +274,6 @@ class SparseProblem:
         iterations = int(solver.result.info.iter)
         elapsed = time.perf_counter() - start
         value = objective(self.model, self.weights, self.horizon, inputs, reference, x0, u_prev)
-        return WindowPlan(inputs, states, value, iterations, elapsed, status == piqp.Status.PIQP_SOLVED)
+        if status != piqp.Status.PIQP_SOLVED:
+            raise RuntimeError(f"PIQP did not solve the optimum's QP of {k} steps: {status} after {iterations} iterations")
+        return WindowPlan(inputs, states, value, iterations, elapsed)

@@ -1,0 +1,82 @@
+"""The offline optimum: it reproduces what is reachable, beats the MPC on its own objective, stays inside."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from cueing.mpc.config import MpcConfig, MpcWeights
+from cueing.mpc.controller import MpcCueing
+from cueing.optimal.algorithm import OptimalCueing
+from cueing.optimal.config import OptimalConfig
+from cueing.optimal.evaluate import InputRecorder, run_objective
+from cueing.vestibular import CHANNELS
+from platform_model.plant import PlatformPlant
+from platform_model.reference_point import ReferencePoint
+from scenarios.apps.run import run_scenario
+from scenarios.outputs.freqresp import response
+from scenarios.outputs.metrics import correlation
+from scenarios.outputs.trace import read_column
+from scenarios.scenario import load_scenario, scenario_from_dict
+
+
+def _workspace(scenario):
+    plant = PlatformPlant(scenario.plant)
+    point = ReferencePoint(plant.design.geometry.eye)
+    return point.workspace(scenario.envelope.limits(plant.limits), scenario.envelope.strokes(plant.design.stroke_limit()))
+
+
+def _perceived(trace, prefix):
+    return np.column_stack([read_column(trace, f"{prefix}{c}") for c in CHANNELS])
+
+
+def test_slow_sine_is_reproduced(tmp_path):
+    """Well inside the workspace and with light washout weights, the optimum renders the sine itself."""
+    omega = 2 * np.pi * 0.25
+    scenario = scenario_from_dict({"source": {"type": "sine", "channel": "f_y", "amplitude": 1.0, "frequency_hz": 0.25,
+                                              "duration_s": 24.0}, "algorithm": {"type": "optimal"},
+                                   "output": {"record": False}})
+    light = MpcWeights(position=(1e-3,) * 6, velocity=(1e-3,) * 3, input=(1e-4,) * 6)
+    config = OptimalConfig(mpc=MpcConfig(weights=light))
+    result = run_scenario(scenario, tmp_path, algorithm=OptimalCueing(config, _workspace(scenario)))
+    time = read_column(result.trace_path, "time_s")
+    settled = time > 8.0
+    target = read_column(result.trace_path, "target_perceived_f_y")[settled]
+    platform = read_column(result.trace_path, "platform_perceived_f_y")[settled]
+    assert correlation(target, platform) > 0.99
+    gain, _ = response(time[settled], target, platform, omega)
+    assert gain == pytest.approx(1.0, abs=0.02)
+    assert result.metrics.total_violations == 0
+
+
+def test_optimum_objective_is_below_the_mpc_and_preview_mpc(tmp_path):
+    """On a segment of the default lap (the full lap is measured by tools/bench_optimal.py)."""
+    scenario = load_scenario("lap-optimal", ["duration_s=20", "output.record=false"])
+    workspace = _workspace(scenario)
+    config = MpcConfig()
+    optimum = OptimalCueing(OptimalConfig(mpc=config), workspace)
+    result = run_scenario(scenario, tmp_path / "optimal", algorithm=optimum)
+    assert result.metrics.total_violations == 0
+    assert sum(d.envelope_interventions for d in result.metrics.dofs.values()) == 0
+    (plan,) = optimum.plans
+    target = _perceived(result.trace_path, "target_perceived_")
+    assert plan.objective == pytest.approx(run_objective(config, plan.inputs, target), rel=1e-9)
+    for preview in (False, True):
+        mpc = InputRecorder(MpcCueing(replace(config, preview=preview), workspace))
+        run = run_scenario(scenario, tmp_path / f"mpc-{preview}", algorithm=mpc)
+        value = run_objective(config, np.array(mpc.inputs), _perceived(run.trace_path, "target_perceived_"))
+        assert plan.objective <= value
+
+
+def test_windows_with_overlap_cost_little(tmp_path):
+    """Three overlapping windows against one QP over the same 30 s: the seams cost < 2 % of J."""
+    scenario = load_scenario("lap-optimal", ["duration_s=30", "output.record=false"])
+    workspace = _workspace(scenario)
+    whole = OptimalCueing(OptimalConfig(), workspace)
+    windowed = OptimalCueing(OptimalConfig(window_s=15.0, overlap_s=5.0), workspace)
+    run_scenario(scenario, tmp_path / "whole", algorithm=whole)
+    result = run_scenario(scenario, tmp_path / "windowed", algorithm=windowed)
+    assert len(windowed.plans) == 3 and result.metrics.total_violations == 0
+    target = _perceived(result.trace_path, "target_perceived_")
+    played = run_objective(MpcConfig(), windowed._inputs, target)
+    assert whole.plans[0].objective <= played <= 1.02 * whole.plans[0].objective
