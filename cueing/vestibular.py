@@ -131,6 +131,29 @@ class VestibularParameters:
         return [organ.transfer_function() for organ in organs]
 
 
+TELBAN_CARDULLO = VestibularParameters()
+"""The default set: Telban & Cardullo (2005), the seed paper's model (canals T1 5.73 s, T2 80 s on
+every axis; otoliths K 0.4, T1 10 s, T2 5 s, T3 0.016 s)."""
+
+REID_NAHON = VestibularParameters(
+    otolith_x=OtolithParameters(0.4, 13.2, 5.33, 0.66),
+    otolith_y=OtolithParameters(0.4, 13.2, 5.33, 0.66),
+    otolith_z=OtolithParameters(0.4, 13.2, 5.33, 0.66),
+    canal_x=CanalParameters(6.1, 30.0),
+    canal_y=CanalParameters(5.3, 30.0),
+    canal_z=CanalParameters(10.2, 30.0),
+)
+"""A second published set, to judge with a model the controller does not share: the one Reid &
+Nahon (1985, UTIAS Report 296) tabulate for washout design. Otoliths of Young & Meiry (1968),
+``0.4 (1 + 13.2 s) / ((1 + 5.33 s)(1 + 0.66 s))``: far less bandwidth than Telban & Cardullo's
+0.016 s lag. Canals with per-axis long time constants (roll 6.1 s, pitch 5.3 s, yaw 10.2 s) and
+a 30 s adaptation; their 0.1 s short lag acts above 10 rad/s and is outside this model's
+structure (two time constants), so it is left out."""
+
+VESTIBULAR_SETS: dict[str, VestibularParameters] = {"telban-cardullo": TELBAN_CARDULLO, "reid-nahon": REID_NAHON}
+"""The published parameter sets by name; the first is the one the controllers and targets use."""
+
+
 def realise(tf: ct.TransferFunction) -> ct.StateSpace:
     """State-space realisation of a SISO transfer function (controllable canonical form).
 

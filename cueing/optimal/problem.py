@@ -275,5 +275,5 @@ class SparseProblem:
         elapsed = time.perf_counter() - start
         value = objective(self.model, self.weights, self.horizon, inputs, reference, x0, u_prev)
         if status != piqp.Status.PIQP_SOLVED:
-            raise RuntimeError(f"PIQP did not solve the optimum's QP of {k} steps: {status} after {iterations} iterations")
+            raise RuntimeError(f"PIQP did not solve the optimum's QP of {k} steps: {status}, {iterations} iterations")
         return WindowPlan(inputs, states, value, iterations, elapsed)

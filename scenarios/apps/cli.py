@@ -16,6 +16,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from scenarios.errors import CuebenchError
+from scenarios.outputs.false_cues import totals
 from scenarios.apps.run import RunResult, run_scenario
 from scenarios.scenario import library, load_scenario
 
@@ -55,7 +56,19 @@ def summary_table(results: dict[str, RunResult]) -> Table:
     table.add_row(escape("peak tilt rate [deg/s]"), *[f"{r.metrics.peak_tilt_rate_deg_s:.2f}" for r in results.values()])
     table.add_row(escape("solve time median / p99 [ms]"), *[f"{1e3 * r.metrics.solver.median_s:.3f} / {1e3 * r.metrics.solver.p99_s:.3f}" for r in results.values()])
     table.add_row("real-time factor", *[f"{r.real_time_factor:.1f}x" for r in results.values()])
+    add_false_cue_rows(table, results)
     return table
+
+
+def add_false_cue_rows(table: Table, results: dict[str, RunResult]) -> None:
+    """False-cue times (above the perception thresholds) and the tracking under the second vestibular set."""
+    sums = [totals(r.metrics.false_cues) for r in results.values()]
+    labels = {"wrong_sign_s": "wrong-sign cues", "rotation_leak_s": "rotation leaks", "missing_s": "missing cues"}
+    for key, label in labels.items():
+        table.add_row(escape(f"{label}, above threshold [s]"), *[f"{t[key]:.1f}" for t in sums])
+    for channel in ("f_x", "f_y"):
+        table.add_row(f"{channel} correlation (Reid-Nahon model)",
+                      *[f"{r.metrics.perceived_reid_nahon[channel].correlation:.3f}" for r in results.values()])
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

@@ -166,8 +166,8 @@ def frequency_response(
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The command's options (the scenario and ``--set`` come from the CLI's common ones)."""
-    parser.add_argument("--algorithms", default="mpc,washout", help="comma-separated algorithm types (default mpc,washout)")
-    parser.add_argument("--channels", default=",".join(CHANNELS), help="comma-separated input channels (default all six)")
+    parser.add_argument("--algorithms", default="mpc,washout", help="comma-separated algorithm types (default both)")
+    parser.add_argument("--channels", default=",".join(CHANNELS), help="comma-separated input channels (default all)")
     parser.add_argument("--frequencies", help="comma-separated frequencies in rad/s (default the 12 OMCT ones)")
     parser.add_argument("--out", default="runs/freqresp", help="output folder (default runs/freqresp)")
 

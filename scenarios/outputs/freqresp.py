@@ -100,7 +100,7 @@ def write_json(points: list[ResponsePoint], path: Path) -> None:
 
 def markdown_table(points: list[ResponsePoint], pairs: list[tuple[str, str]] | None = None) -> str:
     """Table: one row per frequency, gain and phase per (algorithm, input -> output) column."""
-    pairs = pairs or sorted({(p.input_channel, p.output_channel) for p in points if p.input_channel == p.output_channel})
+    pairs = pairs or sorted({(p.input_channel, p.input_channel) for p in points})
     algorithms = list(dict.fromkeys(p.algorithm for p in points))
     index = {(p.algorithm, p.input_channel, p.output_channel, p.frequency_rad_s): p for p in points}
     columns = [(a, i, o) for i, o in pairs for a in algorithms if any(k[:3] == (a, i, o) for k in index)]
@@ -136,7 +136,9 @@ def bode_plots(points: list[ResponsePoint], out_dir: Path) -> list[Path]:
             ax_phase.semilogx(w, [p.phase_deg for p in direct], "o-", color=line.get_color())
             cross = [p for p in mine if p.output_channel != channel]
             if cross:
-                worst = max({p.output_channel for p in cross}, key=lambda c: max(p.gain for p in cross if p.output_channel == c))
+                outputs = {p.output_channel for p in cross}
+                peak = {c: max(p.gain for p in cross if p.output_channel == c) for c in outputs}
+                worst = max(peak, key=peak.get)
                 pts = sorted((p for p in cross if p.output_channel == worst), key=lambda p: p.frequency_rad_s)
                 ax_gain.loglog([p.frequency_rad_s for p in pts], [max(p.gain, 1e-4) for p in pts], "--",
                                color=line.get_color(), label=f"{algorithm} {channel}->{worst} (cross)")

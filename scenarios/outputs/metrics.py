@@ -12,7 +12,9 @@ Definitions:
   steps) with their total duration; the safety envelope's interventions, likewise;
 - tilt rate: the larger of the measured roll and pitch rates; its peak, and the time it
   spends above the tilt-rate threshold;
-- solver: solve time median, p99 and max, and the steps on fallback or hold.
+- solver: solve time median, p99 and max, and the steps on fallback or hold;
+- false cues against the perception thresholds, and the perceived metrics under a second
+  vestibular parameter set: :mod:`scenarios.outputs.false_cues`.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
+from cueing.thresholds import DEFAULT_THRESHOLDS
 from cueing.vestibular import CHANNELS
 from platform_model.limits import DOF_NAMES, WorkspaceLimits
 from scenarios.outputs.trace import COLUMN_INDEX, read_column
@@ -35,9 +38,9 @@ VIOLATION_TOLERANCE = 0.005
 MAX_LAG_S = 2.0
 """Largest lag searched in the cross-correlation [s]."""
 
-TILT_THRESHOLD_DEG_S = 3.0
+TILT_THRESHOLD_DEG_S = DEFAULT_THRESHOLDS.tilt_rate_deg_s
 """Rotation perception threshold used for the tilt-rate metric [deg/s] (a property of the
-driver, so the same for every algorithm)."""
+driver, so the same for every algorithm): the one of :mod:`cueing.thresholds`."""
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,10 @@ class RunMetrics:
     fault: str | None = None
     notes: tuple[str, ...] = ()
     scenario: dict = field(default_factory=dict)
+    false_cues: dict = field(default_factory=dict)
+    """Channel -> :class:`scenarios.outputs.false_cues.ChannelFalseCues`."""
+    perceived_reid_nahon: dict = field(default_factory=dict)
+    """Channel -> :class:`ChannelMetrics` with both sides perceived by :data:`cueing.vestibular.REID_NAHON`."""
 
 
 def _events(mask: np.ndarray, period_s: float) -> tuple[int, float]:
@@ -194,6 +201,7 @@ def compute_metrics(
     tilt = np.degrees(np.maximum(np.abs(col("vel_roll")), np.abs(col("vel_pitch"))))
     solve = col("solve_time_s")
     status = col("solver_status")
+    from scenarios.outputs.false_cues import false_cue_metrics, second_model_metrics  # it builds on this module
     return RunMetrics(
         channels=channels,
         dofs=dofs,
@@ -214,6 +222,8 @@ def compute_metrics(
         fault=fault,
         notes=tuple(notes),
         scenario=scenario or {},
+        false_cues=false_cue_metrics(col, period_s),
+        perceived_reid_nahon=second_model_metrics(col, period_s),
     )
 
 

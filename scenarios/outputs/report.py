@@ -45,6 +45,12 @@ def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float]]]
             rows.append((f"{d} peak {quantity} use [%]", [100 * getattr(m.dofs[d], quantity).peak_fraction for m in ms.values()]))
         rows.append((f"{d} violations (plant) [-]", [float(sum(getattr(m.dofs[d], q).violations for q in ("position", "velocity", "acceleration"))) for m in ms.values()]))
         rows.append((f"{d} envelope clamps [-]", [float(m.dofs[d].envelope_interventions) for m in ms.values()]))
+    for c in CHANNELS:
+        for kind in ("wrong_sign", "spurious", "missing"):
+            times = [getattr(m.false_cues[c], kind).time_s for m in ms.values()]
+            rows.append((f"{c} {kind.replace('_', '-')} cue time [s]", times))
+        second = [m.perceived_reid_nahon[c].correlation for m in ms.values()]
+        rows.append((f"{c} correlation, Reid-Nahon model [-]", second))
     rows.append(("peak tilt rate [deg/s]", [m.peak_tilt_rate_deg_s for m in ms.values()]))
     rows.append(("time above 3 deg/s tilt rate [s]", [m.time_above_tilt_threshold_s for m in ms.values()]))
     rows.append(("solve time median [ms]", [1e3 * m.solver.median_s for m in ms.values()]))

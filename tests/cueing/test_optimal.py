@@ -23,7 +23,8 @@ from scenarios.scenario import load_scenario, scenario_from_dict
 def _workspace(scenario):
     plant = PlatformPlant(scenario.plant)
     point = ReferencePoint(plant.design.geometry.eye)
-    return point.workspace(scenario.envelope.limits(plant.limits), scenario.envelope.strokes(plant.design.stroke_limit()))
+    strokes = scenario.envelope.strokes(plant.design.stroke_limit())
+    return point.workspace(scenario.envelope.limits(plant.limits), strokes)
 
 
 def _perceived(trace, prefix):
