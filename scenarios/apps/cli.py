@@ -16,6 +16,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from scenarios.errors import CuebenchError
+from scenarios.outputs.cue_error import relative_to_optimum
 from scenarios.outputs.false_cues import totals
 from scenarios.apps.run import RunResult, run_scenario
 from scenarios.scenario import library, load_scenario
@@ -57,6 +58,9 @@ def summary_table(results: dict[str, RunResult]) -> Table:
     table.add_row(escape("solve time median / p99 [ms]"), *[f"{1e3 * r.metrics.solver.median_s:.3f} / {1e3 * r.metrics.solver.p99_s:.3f}" for r in results.values()])
     table.add_row("real-time factor", *[f"{r.real_time_factor:.1f}x" for r in results.values()])
     add_false_cue_rows(table, results)
+    ratios = relative_to_optimum(results)
+    if ratios is not None:
+        table.add_row("cue error / optimum's", *[f"{v:.2f}" for v in ratios.values()])
     return table
 
 
@@ -101,7 +105,9 @@ def _cmd_list(args: argparse.Namespace) -> int:
 def _cmd_compare(args: argparse.Namespace) -> int:
     from scenarios.apps.compare import compare
 
-    report = compare(args.scenario, args.algorithms.split(","), args.variant, args.set, Path(args.out), args.lap, args.format, run=run_with_progress)
+    horizons = [float(v) for v in args.preview_horizons.split(",")] if args.preview_horizons else None
+    report = compare(args.scenario, args.algorithms.split(","), args.variant, args.set, Path(args.out), args.lap,
+                     args.format, run=run_with_progress, preview_horizons_s=horizons)
     Console().print(summary_table(report.results))
     print(f"report: {report.path}")
     return 0
@@ -142,9 +148,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     cmp_ = sub.add_parser("compare", help="run algorithms or tunings side by side and write a report")
     scenario_args(cmp_)
-    cmp_.add_argument("--algorithms", default="mpc,washout", help="comma-separated: mpc, washout (default both)")
+    cmp_.add_argument("--algorithms", default="mpc,washout", help="mpc, washout and/or optimal (default mpc,washout)")
     cmp_.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=VALUE[,KEY=VALUE]", help="an extra run with overrides, e.g. 'calm:algorithm.mpc.weights.input_rate=[0.3,0.45,0.05,170,400,5]'")
     cmp_.add_argument("--out", default="runs/compare", help="output folder (default runs/compare)")
+    cmp_.add_argument("--preview-horizons", metavar="S,S", help="also run the MPC with preview at these horizons [s]")
     cmp_.set_defaults(handler=_cmd_compare)
 
     bench = sub.add_parser("bench", help="measure the speed of the cueing loop and the QP backends")

@@ -23,6 +23,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from cueing.mpc.config import MpcConfig
 from cueing.vestibular import CHANNELS
 from scenarios.config_io import apply_overrides, load_toml
 from scenarios.errors import InputError
@@ -73,6 +74,8 @@ def _with_algorithm(data: dict[str, Any], kind: str) -> dict[str, Any]:
         keep[kind] = table[kind]
     if kind == "mpc" and "backend" in table:
         keep["backend"] = table["backend"]
+    if kind == "optimal" and "mpc" in table:  # the optimum of the scenario's MPC (same weights, limits)
+        keep["optimal"] = {"mpc": table["mpc"], **table.get("optimal", {})}
     return {**data, "algorithm": keep}
 
 
@@ -112,6 +115,7 @@ def compare(
     lap: str | None = None,
     lap_format: str | None = None,
     run: Callable[[Scenario, Path, str], RunResult] | None = None,
+    preview_horizons_s: list[float] | None = None,
 ) -> Comparison:
     """Run the algorithms and variants on one scenario and write the report.
 
@@ -132,6 +136,9 @@ def compare(
         Replay this lap file instead.
     run : callable, optional
         ``run(scenario, out_dir, description) -> RunResult``; :func:`run_scenario` by default.
+    preview_horizons_s : list of float, optional
+        Also run the MPC with preview at these prediction horizons [s] (``mpc-preview-<N>s``),
+        e.g. to see it approach the optimum as the horizon grows.
 
     Returns
     -------
@@ -143,6 +150,12 @@ def compare(
     base = apply_overrides(base, overrides or [])
     runs: dict[str, dict[str, Any]] = {kind: _with_algorithm(base, kind) for kind in algorithms}
     for spec in variants or (["mpc-less-tilt:" + ",".join(LESS_TILT)] if "mpc" in algorithms else []):
+        name, data = _variant(spec, base)
+        runs[name] = data
+    period = base.get("algorithm", {}).get("mpc", {}).get("control_period_s", MpcConfig().control_period_s)
+    for horizon in preview_horizons_s or []:
+        steps = int(round(horizon / period))
+        spec = f"mpc-preview-{horizon:g}s:algorithm.mpc.preview=true,algorithm.mpc.prediction_horizon={steps}"
         name, data = _variant(spec, base)
         runs[name] = data
     runner = run or (lambda s, out, description: run_scenario(s, out))

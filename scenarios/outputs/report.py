@@ -25,6 +25,7 @@ from scipy import signal  # noqa: E402
 from cueing.vestibular import CHANNELS, GRAVITY, REST_STIMULUS, perceive  # noqa: E402
 from platform_model.limits import DOF_NAMES  # noqa: E402
 from scenarios.apps.run import RunResult  # noqa: E402
+from scenarios.outputs.cue_error import relative_to_optimum  # noqa: E402
 from scenarios.outputs.trace import read_column  # noqa: E402
 
 
@@ -52,6 +53,9 @@ def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float]]]
         second = [m.perceived_reid_nahon[c].correlation for m in ms.values()]
         rows.append((f"{c} correlation, Reid-Nahon model [-]", second))
     rows.append(("peak tilt rate [deg/s]", [m.peak_tilt_rate_deg_s for m in ms.values()]))
+    ratios = relative_to_optimum(results)
+    if ratios is not None:
+        rows.insert(0, ("cue error / optimum's [-]", list(ratios.values())))
     rows.append(("time above 3 deg/s tilt rate [s]", [m.time_above_tilt_threshold_s for m in ms.values()]))
     rows.append(("solve time median [ms]", [1e3 * m.solver.median_s for m in ms.values()]))
     rows.append(("solve time p99 [ms]", [1e3 * m.solver.p99_s for m in ms.values()]))
