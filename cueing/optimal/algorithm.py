@@ -62,6 +62,11 @@ class OptimalCueing:
             return int(round(self.config.max_duration_s / self.config.period_s))
         return window + self._delay
 
+    @property
+    def planned_inputs(self) -> np.ndarray:
+        """The inputs of the plan played so far and ahead, (steps, 6) [m/s^2, rad/s]."""
+        return self._inputs.copy()
+
     def reset(self, feedback: PlatformFeedback) -> None:
         """Forget the plan; the next step plans from this measured state (normally rest)."""
         self._x0 = np.zeros(self.model.n_states)

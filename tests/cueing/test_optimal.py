@@ -79,5 +79,5 @@ def test_windows_with_overlap_cost_little(tmp_path):
     result = run_scenario(scenario, tmp_path / "windowed", algorithm=windowed)
     assert len(windowed.plans) == 3 and result.metrics.total_violations == 0
     target = _perceived(result.trace_path, "target_perceived_")
-    played = run_objective(MpcConfig(), windowed._inputs, target)
+    played = run_objective(MpcConfig(), windowed.planned_inputs, target)
     assert whole.plans[0].objective <= played <= 1.02 * whole.plans[0].objective
