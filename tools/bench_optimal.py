@@ -108,6 +108,37 @@ def seams(window_s: float, overlap_s: float, out_dir: Path) -> dict:
     return result
 
 
+def objectives(out_dir: Path, horizons_s: tuple[float, ...] = (1.0, 2.0, 5.0)) -> dict:
+    """J (the optimum's objective) on the default lap: the optimum, the MPC, the preview MPC at each horizon.
+
+    Every MPC is run with the shipped weights; J is evaluated on the inputs it applied, with the
+    optimum's normalisation (the shipped MPC's horizon), so all share one objective.
+    """
+    from dataclasses import replace
+
+    from cueing.mpc.controller import MpcCueing
+    from cueing.optimal.evaluate import InputRecorder, run_objective
+    from cueing.vestibular import CHANNELS
+    from scenarios.apps.run import run_scenario
+    from scenarios.outputs.trace import read_column
+
+    scenario = _scenario("default", None, 0.0)
+    optimum = _build(scenario)
+    run = run_scenario(scenario, out_dir / "optimal", algorithm=optimum)
+    config = scenario.algorithm.config.mpc
+    result = {"optimal": optimum.plans[0].objective}
+    workspace = optimum.workspace
+    steps = {h: int(round(h / config.control_period_s)) for h in horizons_s}
+    variants = {"mpc": config}
+    variants |= {f"mpc-preview-{h:g}s": replace(config, preview=True, prediction_horizon=n) for h, n in steps.items()}
+    for name, mpc_config in variants.items():
+        mpc = InputRecorder(MpcCueing(mpc_config, workspace))
+        run = run_scenario(scenario, out_dir / name, algorithm=mpc)
+        target = np.column_stack([read_column(run.trace_path, f"target_perceived_{c}") for c in CHANNELS])
+        result[name] = run_objective(config, np.array(mpc.inputs), target)
+    return result
+
+
 def _build(scenario):
     """The scenario's optimum for the workspace the loop gives it."""
     from platform_model.plant import PlatformPlant
@@ -128,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--window", type=float, help="window length [s] (default: the whole lap in one QP)")
     parser.add_argument("--overlap", type=float, default=10.0, help="window overlap [s]")
     parser.add_argument("--seams", action="store_true", help="also play the default lap whole and in windows")
+    parser.add_argument("--objective", action="store_true", help="also J of the MPC and preview MPCs on the default lap")
     parser.add_argument("--json", help="write the results here")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -154,6 +186,13 @@ def main(argv: list[str] | None = None) -> int:
         for name, row in seam.items():
             print(f"seams: {name:8s} J = {row['objective']:.4f}, cue error {row['cue_error']:.4f}, {row['qps']} QPs "
                   f"({row['solve_s']:.1f} s), {row['violations']} violations")
+    if args.objective:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            values = objectives(Path(tmp))
+        results.append({"objective": values})
+        print("objective J on the default lap: " + ", ".join(f"{k} {v:.3f}" for k, v in values.items()))
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2), encoding="utf-8")
     return 0

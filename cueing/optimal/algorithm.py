@@ -42,6 +42,7 @@ class OptimalCueing:
 
     def __init__(self, config: OptimalConfig, workspace: ReferenceWorkspace) -> None:
         self.config = config
+        self.workspace = workspace
         self.model = build_perception_model(config.mpc.vestibular, config.period_s)
         self.bounds = qp_bounds(config.mpc, workspace)
         self._delay = config.mpc.delay_steps
