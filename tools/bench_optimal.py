@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from scenarios.loop import build_loop
+
 IAC_PUTNAM = Path(__file__).resolve().parents[2] / "shared/data/telemetry/iac-putnam/Putnam_park2023_run4_2.csv"
 """The 476 s recording used for the long lap, when present."""
 
@@ -56,17 +58,14 @@ def _scenario(lap: str, window_s: float | None, overlap_s: float):
 def measure_once(lap: str, window_s: float | None, overlap_s: float) -> dict:
     """One solve in this process (call it in a fresh one): time, memory, iterations, objective."""
     from cueing.interface import CueReference, PlatformFeedback
-    from scenarios.sources.lap import LapFile
-    from scenarios.targets import TargetMotion
+    from scenarios.loop import scenario_targets
 
     scenario = _scenario(lap, window_s, overlap_s)
-    optimum = _build(scenario)
+    optimum = build_loop(scenario).algorithm
     period = optimum.control_period_s
-    source = scenario.source
-    motion = source.read().motion if isinstance(source, LapFile) else source.motion()
-    targets = TargetMotion.build(motion, period, scenario.scaling)
-    steps = len(targets) if scenario.duration_s is None else min(len(targets), int(round(scenario.duration_s / period)))
-    perceived = targets.perceived[:steps]
+    targets, _ = scenario_targets(scenario, period)
+    steps = len(targets)
+    perceived = targets.perceived
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     reference = CueReference(targets.target[0], perceived[0], perceived[1 : 1 + optimum.preview_steps])
     start = time.perf_counter()
@@ -98,7 +97,7 @@ def seams(window_s: float, overlap_s: float, out_dir: Path) -> dict:
     result = {}
     for name, window in (("whole", None), ("windowed", window_s)):
         scenario = _scenario("default", window, overlap_s)
-        optimum = _build(scenario)
+        optimum = build_loop(scenario).algorithm
         run = run_scenario(scenario, out_dir / name, algorithm=optimum)
         target = np.column_stack([read_column(run.trace_path, f"target_perceived_{c}") for c in CHANNELS])
         played = run_objective(scenario.algorithm.config.mpc, optimum.planned_inputs, target)
@@ -116,39 +115,26 @@ def objectives(out_dir: Path, horizons_s: tuple[float, ...] = (1.0, 2.0, 5.0)) -
     """
     from dataclasses import replace
 
-    from cueing.mpc.controller import MpcCueing
     from cueing.optimal.evaluate import InputRecorder, run_objective
     from cueing.vestibular import CHANNELS
     from scenarios.apps.run import run_scenario
     from scenarios.outputs.trace import read_column
+    from scenarios.scenario import MpcSpec
 
     scenario = _scenario("default", None, 0.0)
-    optimum = _build(scenario)
+    optimum = build_loop(scenario).algorithm
     run = run_scenario(scenario, out_dir / "optimal", algorithm=optimum)
     config = scenario.algorithm.config.mpc
     result = {"optimal": optimum.plans[0].objective}
-    workspace = optimum.workspace
     steps = {h: int(round(h / config.control_period_s)) for h in horizons_s}
     variants = {"mpc": config}
     variants |= {f"mpc-preview-{h:g}s": replace(config, preview=True, prediction_horizon=n) for h, n in steps.items()}
     for name, mpc_config in variants.items():
-        mpc = InputRecorder(MpcCueing(mpc_config, workspace))
+        mpc = InputRecorder(build_loop(scenario, MpcSpec(mpc_config)).algorithm)
         run = run_scenario(scenario, out_dir / name, algorithm=mpc)
         target = np.column_stack([read_column(run.trace_path, f"target_perceived_{c}") for c in CHANNELS])
         result[name] = run_objective(config, np.array(mpc.inputs), target)
     return result
-
-
-def _build(scenario):
-    """The scenario's optimum for the workspace the loop gives it."""
-    from platform_model.plant import PlatformPlant
-    from platform_model.reference_point import ReferencePoint
-
-    plant = PlatformPlant(scenario.plant)
-    point = ReferencePoint(plant.design.geometry.eye)
-    workspace = point.workspace(scenario.envelope.limits(plant.limits),
-                                scenario.envelope.strokes(plant.design.stroke_limit()))
-    return scenario.algorithm.build(workspace, plant.config.control_period_s)
 
 
 def main(argv: list[str] | None = None) -> int:

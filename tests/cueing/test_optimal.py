@@ -6,25 +6,20 @@ import numpy as np
 import pytest
 
 from cueing.mpc.config import MpcConfig, MpcWeights
-from cueing.mpc.controller import MpcCueing
-from cueing.optimal.algorithm import OptimalCueing
 from cueing.optimal.config import OptimalConfig
 from cueing.optimal.evaluate import InputRecorder, run_objective
 from cueing.vestibular import CHANNELS
-from platform_model.plant import PlatformPlant
-from platform_model.reference_point import ReferencePoint
 from scenarios.apps.run import run_scenario
+from scenarios.loop import build_loop
 from scenarios.outputs.freqresp import response
 from scenarios.outputs.metrics import correlation
 from scenarios.outputs.trace import read_column
-from scenarios.scenario import load_scenario, scenario_from_dict
+from scenarios.scenario import MpcSpec, OptimalSpec, load_scenario, scenario_from_dict
 
 
-def _workspace(scenario):
-    plant = PlatformPlant(scenario.plant)
-    point = ReferencePoint(plant.design.geometry.eye)
-    strokes = scenario.envelope.strokes(plant.design.stroke_limit())
-    return point.workspace(scenario.envelope.limits(plant.limits), strokes)
+def _built(scenario, spec):
+    """The algorithm ``spec`` builds for the scenario's loop (planning inside the envelope's limits)."""
+    return build_loop(scenario, spec).algorithm
 
 
 def _perceived(trace, prefix):
@@ -39,7 +34,7 @@ def test_slow_sine_is_reproduced(tmp_path):
                                    "output": {"record": False}})
     light = MpcWeights(position=(1e-3,) * 6, velocity=(1e-3,) * 3, input=(1e-4,) * 6)
     config = OptimalConfig(mpc=MpcConfig(weights=light))
-    result = run_scenario(scenario, tmp_path, algorithm=OptimalCueing(config, _workspace(scenario)))
+    result = run_scenario(scenario, tmp_path, algorithm=_built(scenario, OptimalSpec(config)))
     time = read_column(result.trace_path, "time_s")
     settled = time > 8.0
     target = read_column(result.trace_path, "target_perceived_f_y")[settled]
@@ -53,9 +48,8 @@ def test_slow_sine_is_reproduced(tmp_path):
 def test_optimum_objective_is_below_the_mpc_and_preview_mpc(tmp_path):
     """On a segment of the default lap (the full lap is measured by tools/bench_optimal.py)."""
     scenario = load_scenario("lap-optimal", ["duration_s=20", "output.record=false"])
-    workspace = _workspace(scenario)
     config = MpcConfig()
-    optimum = OptimalCueing(OptimalConfig(mpc=config), workspace)
+    optimum = _built(scenario, OptimalSpec(OptimalConfig(mpc=config)))
     result = run_scenario(scenario, tmp_path / "optimal", algorithm=optimum)
     assert result.metrics.total_violations == 0
     assert sum(d.envelope_interventions for d in result.metrics.dofs.values()) == 0
@@ -63,7 +57,7 @@ def test_optimum_objective_is_below_the_mpc_and_preview_mpc(tmp_path):
     target = _perceived(result.trace_path, "target_perceived_")
     assert plan.objective == pytest.approx(run_objective(config, plan.inputs, target), rel=1e-9)
     for preview in (False, True):
-        mpc = InputRecorder(MpcCueing(replace(config, preview=preview), workspace))
+        mpc = InputRecorder(_built(scenario, MpcSpec(replace(config, preview=preview))))
         run = run_scenario(scenario, tmp_path / f"mpc-{preview}", algorithm=mpc)
         value = run_objective(config, np.array(mpc.inputs), _perceived(run.trace_path, "target_perceived_"))
         assert plan.objective <= value
@@ -72,9 +66,8 @@ def test_optimum_objective_is_below_the_mpc_and_preview_mpc(tmp_path):
 def test_windows_with_overlap_cost_little(tmp_path):
     """Three overlapping windows against one QP over the same 30 s: the seams cost < 2 % of J."""
     scenario = load_scenario("lap-optimal", ["duration_s=30", "output.record=false"])
-    workspace = _workspace(scenario)
-    whole = OptimalCueing(OptimalConfig(), workspace)
-    windowed = OptimalCueing(OptimalConfig(window_s=15.0, overlap_s=5.0), workspace)
+    whole = _built(scenario, OptimalSpec(OptimalConfig()))
+    windowed = _built(scenario, OptimalSpec(OptimalConfig(window_s=15.0, overlap_s=5.0)))
     run_scenario(scenario, tmp_path / "whole", algorithm=whole)
     result = run_scenario(scenario, tmp_path / "windowed", algorithm=windowed)
     assert len(windowed.plans) == 3 and result.metrics.total_violations == 0
