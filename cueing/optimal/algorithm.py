@@ -69,11 +69,11 @@ class OptimalCueing:
 
     def reset(self, feedback: PlatformFeedback) -> None:
         """Forget the plan; the next step plans from this measured state (normally rest)."""
-        self._x0 = np.zeros(self.model.n_states)
+        start = np.zeros(self.model.n_states)
         measured = np.concatenate((feedback.pose, feedback.velocity))
-        self._x0[self.model.kinematic_index] = measured[_KINEMATIC_FROM_FEEDBACK]
+        start[self.model.kinematic_index] = measured[_KINEMATIC_FROM_FEEDBACK]
         self._inputs = np.zeros((0, 6))
-        self._states = self._x0[None, :].copy()
+        self._states = start[None, :]
         self._last_pose = feedback.pose.copy()
         self._step = 0
         self._complete = False

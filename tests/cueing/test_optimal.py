@@ -74,3 +74,18 @@ def test_windows_with_overlap_cost_little(tmp_path):
     target = _perceived(result.trace_path, "target_perceived_")
     played = run_objective(MpcConfig(), windowed.planned_inputs, target)
     assert whole.plans[0].objective <= played <= 1.02 * whole.plans[0].objective
+
+
+@pytest.mark.parametrize("kwargs", [{"window_s": 0.0}, {"window_s": 10.0, "overlap_s": 10.0}, {"overlap_s": -1.0},
+                                    {"max_duration_s": 0.0}, {"eps_abs": 0.0}, {"max_iter": 0}])
+def test_bad_optimal_config_rejected(kwargs):
+    with pytest.raises(ValueError):
+        OptimalConfig(**kwargs)
+
+
+def test_compare_gives_the_optimum_the_scenarios_mpc():
+    from scenarios.apps.compare import _with_algorithm
+
+    data = {"source": {"type": "lap"}, "algorithm": {"type": "mpc", "backend": "piqp", "mpc": {"limit_margin": 0.9}}}
+    scenario = scenario_from_dict(_with_algorithm(data, "optimal"))
+    assert isinstance(scenario.algorithm, OptimalSpec) and scenario.algorithm.config.mpc.limit_margin == 0.9
