@@ -237,7 +237,8 @@ class MpcCueing:
 
     @property
     def last_input(self) -> np.ndarray:
-        """Model input applied in the last step: accelerations [m/s^2], Euler rates [rad/s], (6,)."""
+        """Model input applied in the last step: accelerations [m/s^2], Euler rates [rad/s], (6,)
+        (the offline optimum's objective is evaluated on it: :mod:`cueing.optimal.evaluate`)."""
         return self._u_prev.copy()
 
     def last_plan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -265,13 +266,13 @@ class MpcCueing:
         self._plan: tuple[_Linearisation, np.ndarray, np.ndarray] | None = None  # linearisation, z, moves
         self._plan_age = 0
         self._last_pose = feedback.pose.copy()
-        self._last_rate = feedback.velocity.copy()
+        self._last_rate = feedback.pose_rate.copy()
         self.last_solution = None
 
     @staticmethod
     def _kinematic_state(feedback: PlatformFeedback) -> np.ndarray:
         """Measured (p, v, angles) in the model's kinematic state order."""
-        return np.concatenate((feedback.pose, feedback.velocity))[_KINEMATIC_FROM_FEEDBACK]
+        return np.concatenate((feedback.pose, feedback.pose_rate))[_KINEMATIC_FROM_FEEDBACK]
 
     def _reference(self, reference: CueReference) -> np.ndarray:
         if not self.config.preview or reference.preview_perceived is None:

@@ -42,7 +42,7 @@ class OptimalCueing:
 
     def __init__(self, config: OptimalConfig, workspace: ReferenceWorkspace) -> None:
         self.config = config
-        self.model = build_perception_model(config.mpc.vestibular, config.period_s)
+        self.model = build_perception_model(config.mpc.vestibular, config.control_period_s)
         self.bounds = qp_bounds(config.mpc, workspace)
         self._delay = config.mpc.delay_steps
         self._problems: dict[int, SparseProblem] = {}
@@ -52,14 +52,14 @@ class OptimalCueing:
     @property
     def control_period_s(self) -> float:
         """Control period [s]."""
-        return self.config.period_s
+        return self.config.control_period_s
 
     @property
     def preview_steps(self) -> int:
         """The whole run (up to ``max_duration_s``), or one window and the delay."""
         window = self.config.window_steps
         if window is None:
-            return int(round(self.config.max_duration_s / self.config.period_s))
+            return int(round(self.config.max_duration_s / self.config.control_period_s))
         return window + self._delay
 
     @property
@@ -70,7 +70,7 @@ class OptimalCueing:
     def reset(self, feedback: PlatformFeedback) -> None:
         """Forget the plan; the next step plans from this measured state (normally rest)."""
         start = np.zeros(self.model.n_states)
-        measured = np.concatenate((feedback.pose, feedback.velocity))
+        measured = np.concatenate((feedback.pose, feedback.pose_rate))
         start[self.model.kinematic_index] = measured[_KINEMATIC_FROM_FEEDBACK]
         self._inputs = np.zeros((0, 6))
         self._states = start[None, :]

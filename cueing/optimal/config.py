@@ -53,18 +53,18 @@ class OptimalConfig:
             raise ValueError("OptimalConfig needs eps_abs > 0, eps_rel >= 0, max_iter >= 1")
 
     @property
-    def period_s(self) -> float:
+    def control_period_s(self) -> float:
         """Control period [s]."""
         return self.mpc.control_period_s
 
     @property
     def window_steps(self) -> int | None:
         """Steps per QP, or None for the whole run."""
-        return None if self.window_s is None else max(2, int(round(self.window_s / self.period_s)))
+        return None if self.window_s is None else max(2, int(round(self.window_s / self.control_period_s)))
 
     @property
     def keep_steps(self) -> int | None:
         """Steps of each window's plan that are played (the rest is re-planned), or None."""
         if self.window_s is None:
             return None
-        return max(1, int(round((self.window_s - self.overlap_s) / self.period_s)))
+        return max(1, int(round((self.window_s - self.overlap_s) / self.control_period_s)))

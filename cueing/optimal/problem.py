@@ -190,7 +190,7 @@ class SparseProblem:
         ns = nu + nx
         self.stage = ns
         k = steps
-        period = model.period_s
+        period = model.control_period_s
         q, lam, gam = output_weights(weights, horizon)
         self._q, self._gam = q, gam
         out = np.hstack([model.d, model.c])  # y_{j+1} = out @ s_j

@@ -72,7 +72,7 @@ def sine_duration(omega_rad_s: float) -> float:
 
 def sine_scenario(base: dict, algorithm: str, channel: str, omega_rad_s: float, where: str = "freqresp") -> Scenario:
     """The base scenario with ``algorithm``, its source replaced by a sine on ``channel``."""
-    data = _with_algorithm(base, algorithm)
+    data = _with_algorithm(base, algorithm, where)
     source = {"type": "sine", "channel": channel, "amplitude": AMPLITUDE[channel],
               "frequency_hz": omega_rad_s / (2.0 * math.pi), "duration_s": sine_duration(omega_rad_s)}
     data = {**data, "source": source, "output": {"record": False}, "name": f"{algorithm}-{channel}-{omega_rad_s:g}"}

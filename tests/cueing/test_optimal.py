@@ -87,5 +87,5 @@ def test_compare_gives_the_optimum_the_scenarios_mpc():
     from scenarios.apps.compare import _with_algorithm
 
     data = {"source": {"type": "lap"}, "algorithm": {"type": "mpc", "backend": "piqp", "mpc": {"limit_margin": 0.9}}}
-    scenario = scenario_from_dict(_with_algorithm(data, "optimal"))
+    scenario = scenario_from_dict(_with_algorithm(data, "optimal", "test"))
     assert isinstance(scenario.algorithm, OptimalSpec) and scenario.algorithm.config.mpc.limit_margin == 0.9
