@@ -156,8 +156,8 @@ class OptimalSpec:
     def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> CueingAlgorithm:
         """The optimum for this workspace."""
         if abs(self.optimal.control_period_s - control_period_s) > 1e-12:
-            problem = f"algorithm.optimal.mpc.control_period_s ({self.optimal.control_period_s}) differs from the plant's"
-            raise InputError(f"{problem} ({control_period_s})")
+            period = self.optimal.control_period_s
+            raise InputError(f"algorithm.optimal.mpc.control_period_s ({period}) differs from the plant's ({control_period_s})")
         return OptimalCueing(self.optimal, workspace)
 
 

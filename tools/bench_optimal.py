@@ -145,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--window", type=float, help="window length [s] (default: the whole lap in one QP)")
     parser.add_argument("--overlap", type=float, default=10.0, help="window overlap [s]")
     parser.add_argument("--seams", action="store_true", help="also play the default lap whole and in windows")
-    parser.add_argument("--objective", action="store_true", help="also J of the MPC and preview MPCs on the default lap")
+    parser.add_argument("--objective", action="store_true", help="also J of the MPCs on the default lap")
     parser.add_argument("--json", help="write the results here")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
