@@ -157,7 +157,8 @@ class OptimalSpec:
         """The optimum for this workspace."""
         if abs(self.optimal.control_period_s - control_period_s) > 1e-12:
             period = self.optimal.control_period_s
-            raise InputError(f"algorithm.optimal.mpc.control_period_s ({period}) differs from the plant's ({control_period_s})")
+            raise InputError(f"algorithm.optimal.mpc.control_period_s ({period}) differs from the plant's "
+                             f"({control_period_s})")
         return OptimalCueing(self.optimal, workspace)
 
 
