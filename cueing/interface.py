@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
+
+from platform_model.limits import ReferenceWorkspace
 
 
 class StepStatus(enum.IntEnum):
@@ -92,8 +94,36 @@ class CueCommand:
     iterations: int = 0
 
 
+@dataclass(frozen=True)
+class AlgorithmContext:
+    """What the testbench tells an algorithm when it builds it (see :meth:`CueingAlgorithm.from_config`).
+
+    Parameters
+    ----------
+    workspace : ReferenceWorkspace
+        The limits to plan inside, in the coordinates of the reference point the algorithm
+        plans (the driver's eye by default): the envelope's reduced Table 1 ranges, rates
+        and accelerations, and the jack strokes as linear rows [m, rad, m/s, rad/s, ...].
+    control_period_s : float
+        The period at which :meth:`CueingAlgorithm.make_step` will be called [s].
+    """
+
+    workspace: ReferenceWorkspace
+    control_period_s: float
+
+
 class CueingAlgorithm(Protocol):
-    """A motion cueing algorithm: the MPC, the classical washout, or yours."""
+    """A motion cueing algorithm: the MPC, the classical washout, or yours.
+
+    The testbench builds it with :meth:`from_config` from the scenario's settings table
+    (``[algorithm.<name>]``), parsed into the class's ``Config`` dataclass when the class
+    declares one (else passed as a plain dict). See ``docs/algorithms.md``.
+    """
+
+    @classmethod
+    def from_config(cls, config: Any, context: AlgorithmContext) -> "CueingAlgorithm":
+        """Build the algorithm from its settings and the platform it runs on."""
+        ...
 
     @property
     def control_period_s(self) -> float:

@@ -40,6 +40,11 @@ CHANNELS: tuple[str, ...] = ("f_x", "f_y", "f_z", "w_x", "w_y", "w_z")
 REST_STIMULUS = np.array([0.0, 0.0, GRAVITY, 0.0, 0.0, 0.0])
 """The stimulus of a head at rest, upright: 1 g up, no rotation."""
 
+TILT_RATE_THRESHOLD_DEG_S = 3.0
+"""Rotation perception threshold for tilt [deg/s]: a roll or pitch rate below it is not felt as
+rotation, so tilt coordination stays below it. The one value in cuebench: the MPC's tilt-rate limit,
+the washout's rate limit (both keep a 5 % margin below it) and the tilt-rate metric read it here."""
+
 
 
 @dataclass(frozen=True)

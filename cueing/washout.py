@@ -38,8 +38,8 @@ import control as ct
 import numpy as np
 
 from cueing.checks import require_positive
-from cueing.interface import CueCommand, CueReference, PlatformFeedback
-from cueing.vestibular import GRAVITY
+from cueing.interface import AlgorithmContext, CueCommand, CueReference, PlatformFeedback
+from cueing.vestibular import GRAVITY, TILT_RATE_THRESHOLD_DEG_S
 
 
 @dataclass(frozen=True)
@@ -83,8 +83,8 @@ class TiltChannel:
     damping : float
         zeta of the low-pass [-].
     rate_limit_deg_s : float
-        Largest tilt rate [deg/s]: 95 % of the 3 deg/s rotation perception threshold, as
-        the MPC's default.
+        Largest tilt rate [deg/s]: 95 % of the rotation perception threshold
+        (:data:`cueing.vestibular.TILT_RATE_THRESHOLD_DEG_S`), as the MPC's default.
     angle_limit_deg : float
         Largest tilt angle [deg].
     catch_up_s : float
@@ -94,7 +94,7 @@ class TiltChannel:
 
     natural_frequency_rad_s: float = 1.0
     damping: float = 1.0
-    rate_limit_deg_s: float = 2.85
+    rate_limit_deg_s: float = 0.95 * TILT_RATE_THRESHOLD_DEG_S
     angle_limit_deg: float = 11.0
     catch_up_s: float = 0.1
 
@@ -202,6 +202,14 @@ class ClassicalWashout:
         self._rotation = [_Filter(ch.angle_tf(), period_s) for ch in (config.roll, config.pitch, config.yaw)]
         self._tilt_angle = np.zeros(2)
         self._tilt_rate = np.zeros(2)
+
+    Config = WashoutConfig
+    """The settings table ``[algorithm.washout]`` of a scenario."""
+
+    @classmethod
+    def from_config(cls, config: WashoutConfig, context: AlgorithmContext) -> "ClassicalWashout":
+        """The filters at the testbench's period (the workspace is the envelope's concern, not the washout's)."""
+        return cls(config, context.control_period_s)
 
     @property
     def control_period_s(self) -> float:

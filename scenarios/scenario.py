@@ -11,9 +11,10 @@ A scenario file has these tables (all optional but ``[source]``)::
     path = ""                    # lap: empty = the embedded default lap
 
     [scaling]                    # scenarios.targets.CueScaling
-    [algorithm]                  # type = mpc | washout; reference_point = eye | pivot
+    [algorithm]                  # type = mpc | washout | package.module:Class; reference_point = eye | pivot
     [algorithm.mpc]              # cueing.mpc.config.MpcConfig (nested: weights, vestibular)
     [algorithm.washout]          # cueing.washout.WashoutConfig
+                                 # (any algorithm: [algorithm.<name>], see scenarios.algorithms)
     [plant]                      # platform_model.config.PlantConfig
     [envelope]                   # scenarios.envelope.EnvelopeConfig
     [output]                     # record = true (write run.rrd)
@@ -25,18 +26,14 @@ entry on the command line.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
-from cueing.interface import CueingAlgorithm
-from cueing.mpc.config import MpcConfig
-from cueing.mpc.controller import MpcCueing
-from cueing.mpc.solvers import BACKENDS, available_backends
-from cueing.washout import ClassicalWashout, WashoutConfig
 from platform_model.config import PlantConfig
-from platform_model.limits import ReferenceWorkspace
+from scenarios.algorithms import AlgorithmSpec, algorithm_spec, settings_key
 from scenarios.config_io import apply_overrides, from_dict, load_toml, to_dict
 from scenarios.envelope import EnvelopeConfig
 from scenarios.errors import InputError
@@ -49,61 +46,6 @@ LIBRARY: Path = Path(str(resources.files("scenarios") / "library"))
 
 SOURCES: dict[str, type] = {"lap": LapFile, **SYNTHETIC}
 """Source types by the name used in ``[source] type``."""
-
-
-@dataclass(frozen=True)
-class MpcSpec:
-    """The MPC cueing algorithm with its QP backend.
-
-    Parameters
-    ----------
-    config : MpcConfig
-        The controller's settings.
-    backend : {"auto", "piqp", "daqp"}
-        QP backend; ``auto`` takes DAQP (warm-started active set) when the ``daqp`` extra
-        is installed, else PIQP (dense interior point, always installed).
-    """
-
-    config: MpcConfig = field(default_factory=MpcConfig)
-    backend: Literal["auto", "piqp", "daqp"] = "auto"
-
-    @property
-    def backend_name(self) -> str:
-        """The backend that will run."""
-        if self.backend != "auto":
-            return self.backend
-        return "daqp" if "daqp" in available_backends() else "piqp"
-
-    def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
-        """The controller for this workspace."""
-        if abs(self.config.control_period_s - period_s) > 1e-12:
-            raise InputError(f"algorithm.mpc.control_period_s ({self.config.control_period_s}) differs from the plant's ({period_s})")
-        try:
-            solver = BACKENDS[self.backend_name]()
-        except ImportError:
-            raise InputError(f"QP backend '{self.backend_name}' is not installed", fix="pip install 'cuebench[daqp]', or set algorithm.backend = 'piqp'") from None
-        return MpcCueing(self.config, workspace, solver)
-
-
-@dataclass(frozen=True)
-class WashoutSpec:
-    """The classical washout baseline.
-
-    Parameters
-    ----------
-    config : WashoutConfig
-        Filter settings.
-    """
-
-    config: WashoutConfig = field(default_factory=WashoutConfig)
-
-    def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
-        """The filter algorithm (the workspace is not its concern: the envelope's is)."""
-        return ClassicalWashout(self.config, period_s)
-
-
-ALGORITHMS: dict[str, type] = {"mpc": MpcSpec, "washout": WashoutSpec}
-"""Algorithm specifications by the name used in ``[algorithm] type``."""
 
 
 @dataclass(frozen=True)
@@ -120,8 +62,8 @@ class Scenario:
         The vehicle motion (a lap file or a synthetic manoeuvre).
     scaling : CueScaling
         Vehicle-to-target scaling.
-    algorithm : MpcSpec or WashoutSpec
-        The cueing algorithm.
+    algorithm : AlgorithmSpec
+        The cueing algorithm (class and settings).
     reference_point : {"eye", "pivot"}
         The point whose motion the algorithm plans: the driver's eye (default) or the
         pivot of the tilt column.
@@ -139,7 +81,7 @@ class Scenario:
     description: str
     source: Any
     scaling: CueScaling = field(default_factory=CueScaling)
-    algorithm: Any = field(default_factory=MpcSpec)
+    algorithm: AlgorithmSpec = field(default_factory=lambda: AlgorithmSpec.of("mpc"))
     reference_point: Literal["eye", "pivot"] = "eye"
     plant: PlantConfig = field(default_factory=PlantConfig)
     envelope: EnvelopeConfig = field(default_factory=EnvelopeConfig)
@@ -148,13 +90,11 @@ class Scenario:
 
     def summary(self) -> dict[str, Any]:
         """The scenario as plain data (for metrics.json and reports)."""
-        algorithm_type = next((k for k, v in ALGORITHMS.items() if isinstance(self.algorithm, v)), type(self.algorithm).__name__)
         source_type = next((k for k, v in SOURCES.items() if isinstance(self.source, v)), type(self.source).__name__)
         data = to_dict(self)
         data["source"] = {"type": source_type, **to_dict(self.source)}
-        data["algorithm"] = {"type": algorithm_type, **to_dict(self.algorithm)}
-        if isinstance(self.algorithm, MpcSpec):
-            data["algorithm"]["backend_used"] = self.algorithm.backend_name
+        describe = getattr(self.algorithm, "summary", None)  # any object with build() may stand in for a spec
+        data["algorithm"] = describe() if describe is not None else {"type": type(self.algorithm).__name__}
         return data
 
 
@@ -177,12 +117,13 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario") -> Scenari
         raise InputError(f"{where} has no [source] table", fix='add [source] with type = "lap" (or a synthetic source)')
     algorithm_table = dict(data.get("algorithm", {}))
     kind = algorithm_table.pop("type", "mpc")
-    if kind not in ALGORITHMS:
-        raise InputError(f"algorithm.type must be one of {', '.join(ALGORITHMS)}, got {kind!r}")
     reference_point = algorithm_table.pop("reference_point", "eye")
     if reference_point not in ("eye", "pivot"):
         raise InputError(f"algorithm.reference_point must be 'eye' or 'pivot', got {reference_point!r}")
-    algorithm_table["config"] = algorithm_table.pop(kind, {})
+    spec = algorithm_spec(kind, algorithm_table.pop(settings_key(kind), {}) if isinstance(kind, str) else {})
+    if algorithm_table:
+        raise InputError(f"unknown keys in [algorithm]: {sorted(algorithm_table)}",
+                         fix=f"[algorithm] takes type, reference_point and the table [algorithm.{settings_key(kind)}]")
     output = dict(data.get("output", {}))
     record = output.pop("record", True)
     if output or not isinstance(record, bool):
@@ -191,7 +132,7 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario") -> Scenari
         "name": str(data.get("name", "scenario")),
         "description": str(data.get("description", "")),
         "source": _typed(data["source"], SOURCES, "source"),
-        "algorithm": from_dict(ALGORITHMS[kind], algorithm_table, "algorithm"),
+        "algorithm": spec,
         "reference_point": reference_point,
         "record": record,
     }
@@ -209,6 +150,18 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario") -> Scenari
 def library() -> dict[str, Path]:
     """The shipped scenarios by name."""
     return {path.stem: path for path in sorted(LIBRARY.glob("*.toml"))}
+
+
+def scenario_path(name_or_path: str) -> Path:
+    """The file of a library name (``cuebench list``) or a path; a misspelt name gets did-you-mean."""
+    shipped = library()
+    if name_or_path in shipped:
+        return shipped[name_or_path]
+    if Path(name_or_path).suffix == ".toml" or Path(name_or_path).exists():
+        return Path(name_or_path)
+    close = difflib.get_close_matches(name_or_path, list(shipped), n=3)
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
+    raise InputError(f"no scenario '{name_or_path}'", fix=f"{hint}use a TOML file, or one of: {', '.join(shipped)}")
 
 
 def load_scenario(
@@ -232,13 +185,7 @@ def load_scenario(
     Scenario
         The validated scenario.
     """
-    shipped = library()
-    if name_or_path in shipped:
-        path = shipped[name_or_path]
-    elif Path(name_or_path).suffix == ".toml" or Path(name_or_path).exists():
-        path = Path(name_or_path)
-    else:
-        raise InputError(f"no scenario '{name_or_path}'", fix=f"use a file, or one of: {', '.join(shipped)}")
+    path = scenario_path(name_or_path)
     data = load_toml(path)
     if lap is not None:
         data["source"] = {"type": "lap", "path": lap, "format": lap_format or "csv"}

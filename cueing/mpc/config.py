@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from cueing.vestibular import VestibularParameters
+from cueing.vestibular import TILT_RATE_THRESHOLD_DEG_S, VestibularParameters
 
 
 def _check_weights(owner: object, name: str, length: int) -> None:
@@ -82,8 +82,9 @@ class MpcConfig:
         Fraction of the Table 1 limits, jack strokes and tilt-rate limit the predictions may
         use [-] (room for the servos' tracking error and overshoot).
     tilt_rate_limit_deg_s : float or None
-        Largest roll and pitch rate [deg/s], kept below the rotation perception threshold
-        so tilt is not felt as rotation; None: only the Table 1 rate limits apply.
+        Largest roll and pitch rate [deg/s]; by default the rotation perception threshold
+        (:data:`cueing.vestibular.TILT_RATE_THRESHOLD_DEG_S`), of which the predictions use
+        ``limit_margin``, so tilt is not felt as rotation; None: only the Table 1 rate limits apply.
     preview : bool
         Use the known future reference over the horizon (a replayed lap) instead of
         holding the current reference constant (the paper).
@@ -102,6 +103,10 @@ class MpcConfig:
     time_budget_s : float or None
         If set, a solve slower than this counts as failed (real-time studies). Off by
         default because it makes results depend on the machine.
+    backend : {"auto", "piqp", "daqp"}
+        QP backend when the testbench builds the controller (:meth:`MpcCueing.from_config`);
+        ``auto`` takes DAQP (warm-started active set) when the ``daqp`` extra is installed,
+        else PIQP (dense interior point, always installed).
     """
 
     control_period_s: float = 0.01
@@ -112,12 +117,13 @@ class MpcConfig:
     weights: MpcWeights = field(default_factory=MpcWeights)
     vestibular: VestibularParameters = field(default_factory=VestibularParameters)
     limit_margin: float = 0.95
-    tilt_rate_limit_deg_s: float | None = 3.0
+    tilt_rate_limit_deg_s: float | None = TILT_RATE_THRESHOLD_DEG_S
     preview: bool = False
     platform_delay_s: float = 0.04
     feedback_time_constant_s: float = 0.5
     slack_weight: float = 1e6
     time_budget_s: float | None = None
+    backend: Literal["auto", "piqp", "daqp"] = "auto"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.control_period_s) and self.control_period_s > 0):

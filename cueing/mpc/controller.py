@@ -43,11 +43,11 @@ import math
 
 import numpy as np
 
-from cueing.interface import CueCommand, CueReference, PlatformFeedback, StepStatus
+from cueing.interface import AlgorithmContext, CueCommand, CueReference, PlatformFeedback, StepStatus
 from cueing.mpc.config import MpcConfig
 from cueing.mpc.prediction import build_prediction, constrained_steps, move_steps
 from cueing.mpc.qp import CondensedQP, QPBounds
-from cueing.mpc.solvers import PiqpDense, QPSolution, QPSolver, QPStatus
+from cueing.mpc.solvers import BACKENDS, PiqpDense, QPSolution, QPSolver, QPStatus, resolve_backend
 from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES, build_perception_model
 from platform_model.limits import ReferenceWorkspace
 
@@ -168,6 +168,25 @@ class MpcCueing:
         self._f = np.zeros(qp.n)
         self._lower = np.zeros(qp.rows.shape[0])
         self._upper = np.zeros(qp.rows.shape[0])
+
+    Config = MpcConfig
+    """The settings table ``[algorithm.mpc]`` of a scenario."""
+
+    @classmethod
+    def from_config(cls, config: MpcConfig, context: AlgorithmContext) -> "MpcCueing":
+        """The controller for the testbench's workspace, with the configured QP backend.
+
+        Raises
+        ------
+        ValueError
+            The configured period differs from the testbench's.
+        ImportError
+            The backend's solver package is not installed.
+        """
+        if abs(config.control_period_s - context.control_period_s) > 1e-12:
+            period, plant = config.control_period_s, context.control_period_s
+            raise ValueError(f"control_period_s ({period}) differs from the plant's ({plant})")
+        return cls(config, context.workspace, BACKENDS[resolve_backend(config.backend)]())
 
     @property
     def control_period_s(self) -> float:

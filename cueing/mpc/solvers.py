@@ -216,3 +216,10 @@ def available_backends() -> list[str]:
             continue
         names.append(name)
     return names
+
+
+def resolve_backend(name: str) -> str:
+    """The backend ``name`` stands for: ``auto`` is DAQP when installed, else PIQP."""
+    if name != "auto":
+        return name
+    return "daqp" if "daqp" in available_backends() else "piqp"

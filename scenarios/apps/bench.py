@@ -37,9 +37,9 @@ import numpy as np
 from cueing.interface import CueReference, PlatformFeedback
 from cueing.mpc.config import MpcConfig
 from cueing.mpc.controller import MpcCueing
-from cueing.mpc.solvers import BACKENDS, QPStatus, available_backends
+from cueing.mpc.solvers import BACKENDS, QPStatus, available_backends, resolve_backend
 from scenarios.apps.run import run_scenario
-from scenarios.scenario import MpcSpec, load_scenario
+from scenarios.scenario import load_scenario
 
 
 class _Recorder:
@@ -144,7 +144,7 @@ def closed_loop(duration_s: float | None) -> dict:
 def _recorded_qps(duration_s: float | None) -> _Recorder:
     sets = ["output.record=false"] + ([f"duration_s={duration_s}"] if duration_s else [])
     scenario = load_scenario("lap", sets)
-    backend = MpcSpec().backend_name
+    backend = resolve_backend("auto")
     mpc, recorder = _build_mpc(backend, scenario.algorithm.config, recorder=True)
     with TemporaryDirectory() as out:
         run_scenario(scenario, out, algorithm=mpc)

@@ -102,14 +102,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
-    parser = argparse.ArgumentParser(prog="cuebench", description="Virtual motion-platform testbench for motion cueing.")
+    parser = argparse.ArgumentParser(
+        prog="cuebench", description="Virtual motion-platform testbench for motion cueing.",
+        epilog="Lap files: the generic CSV (time_s, a_x, a_y, a_z, w_x, w_y, w_z [, roll, pitch]), the presets forza, tum, "
+               "iac, or any CSV through a column map (a TOML file naming each channel's column, unit and sign; "
+               "source.column_map in a scenario, see scenarios/sources/formats.py).")
     parser.add_argument("--debug", action="store_true", help="show Python tracebacks")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def scenario_args(p: argparse.ArgumentParser) -> None:
         p.add_argument("scenario", nargs="?", default="lap", help="a shipped scenario name (cuebench list) or a TOML file; default: lap")
-        p.add_argument("--lap", help="replay this lap file instead of the scenario's source")
-        p.add_argument("--format", help="format of --lap: csv (default), forza, tum, iac")
+        p.add_argument("--lap", help="replay this lap file instead of the scenario's source (its name names the run)")
+        p.add_argument("--format", help="format of --lap: csv (default), forza, tum, iac; any other CSV layout is read "
+                       "through a column map: --set source.column_map=map.toml (see scenarios/sources/formats.py)")
         p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario entry, e.g. algorithm.mpc.preview=true")
 
     run = sub.add_parser("run", help="run a scenario closed loop")

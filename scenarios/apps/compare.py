@@ -28,7 +28,8 @@ from scenarios.config_io import apply_overrides, load_toml
 from scenarios.errors import InputError
 from scenarios.outputs.report import write_report
 from scenarios.apps.run import RunResult, run_scenario
-from scenarios.scenario import ALGORITHMS, Scenario, library, scenario_from_dict
+from scenarios.algorithms import settings_key
+from scenarios.scenario import Scenario, scenario_from_dict, scenario_path
 from scenarios.outputs.trace import read_column
 
 LESS_TILT: tuple[str, ...] = ("algorithm.mpc.weights.position=[0.05, 0.06, 10.0, 60.0, 96.0, 2.0]",)
@@ -52,10 +53,7 @@ class Comparison:
 
 
 def _scenario_data(name_or_path: str, lap: str | None, lap_format: str | None) -> tuple[dict[str, Any], str]:
-    shipped = library()
-    path = shipped.get(name_or_path, Path(name_or_path))
-    if not Path(path).exists():
-        raise InputError(f"no scenario '{name_or_path}'", fix=f"use a file, or one of: {', '.join(shipped)}")
+    path = scenario_path(name_or_path)
     data = load_toml(path)
     data.setdefault("name", Path(path).stem)
     if lap is not None:
@@ -65,14 +63,10 @@ def _scenario_data(name_or_path: str, lap: str | None, lap_format: str | None) -
 
 def _with_algorithm(data: dict[str, Any], kind: str) -> dict[str, Any]:
     """The scenario with its algorithm switched to ``kind`` (keeping that algorithm's table)."""
-    if kind not in ALGORITHMS:
-        raise InputError(f"unknown algorithm '{kind}'", fix=f"use {', '.join(ALGORITHMS)}")
     table = dict(data.get("algorithm", {}))
     keep = {"type": kind, "reference_point": table.get("reference_point", "eye")}
-    if kind in table:
-        keep[kind] = table[kind]
-    if kind == "mpc" and "backend" in table:
-        keep["backend"] = table["backend"]
+    if settings_key(kind) in table:
+        keep[settings_key(kind)] = table[settings_key(kind)]
     return {**data, "algorithm": keep}
 
 

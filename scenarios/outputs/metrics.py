@@ -11,7 +11,9 @@ Definitions:
   than :data:`VIOLATION_TOLERANCE` of the limit, counted as events (runs of consecutive
   steps) with their total duration; the safety envelope's interventions, likewise;
 - tilt rate: the larger of the measured roll and pitch rates; its peak, and the time it
-  spends above the tilt-rate threshold;
+  spends above the tilt-rate threshold (the rotation perception threshold,
+  :data:`cueing.vestibular.TILT_RATE_THRESHOLD_DEG_S`, a property of the driver, so the same
+  for every algorithm);
 - solver: solve time median, p99 and max, and the steps on fallback or hold.
 """
 
@@ -25,7 +27,7 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from cueing.vestibular import CHANNELS
+from cueing.vestibular import CHANNELS, TILT_RATE_THRESHOLD_DEG_S
 from platform_model.limits import DOF_NAMES, WorkspaceLimits
 from scenarios.outputs.trace import COLUMN_INDEX, read_column
 
@@ -35,9 +37,6 @@ VIOLATION_TOLERANCE = 0.005
 MAX_LAG_S = 2.0
 """Largest lag searched in the cross-correlation [s]."""
 
-TILT_THRESHOLD_DEG_S = 3.0
-"""Rotation perception threshold used for the tilt-rate metric [deg/s] (a property of the
-driver, so the same for every algorithm)."""
 
 
 @dataclass(frozen=True)
@@ -138,7 +137,7 @@ def compute_metrics(
     column: Callable[[str], np.ndarray],
     limits: WorkspaceLimits,
     period_s: float,
-    tilt_rate_threshold_deg_s: float = TILT_THRESHOLD_DEG_S,
+    tilt_rate_threshold_deg_s: float = TILT_RATE_THRESHOLD_DEG_S,
     *,
     finished: bool = True,
     fault: str | None = None,

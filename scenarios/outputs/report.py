@@ -46,7 +46,8 @@ def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float]]]
         rows.append((f"{d} violations (plant) [-]", [float(sum(getattr(m.dofs[d], q).violations for q in ("position", "velocity", "acceleration"))) for m in ms.values()]))
         rows.append((f"{d} envelope clamps [-]", [float(m.dofs[d].envelope_interventions) for m in ms.values()]))
     rows.append(("peak tilt rate [deg/s]", [m.peak_tilt_rate_deg_s for m in ms.values()]))
-    rows.append(("time above 3 deg/s tilt rate [s]", [m.time_above_tilt_threshold_s for m in ms.values()]))
+    threshold = next(iter(ms.values())).tilt_rate_threshold_deg_s
+    rows.append((f"time above the {threshold:g} deg/s tilt-rate threshold [s]", [m.time_above_tilt_threshold_s for m in ms.values()]))
     rows.append(("solve time median [ms]", [1e3 * m.solver.median_s for m in ms.values()]))
     rows.append(("solve time p99 [ms]", [1e3 * m.solver.p99_s for m in ms.values()]))
     rows.append(("solve time max [ms]", [1e3 * m.solver.max_s for m in ms.values()]))

@@ -5,7 +5,7 @@ in the vehicle frame, gravity excluded [m/s^2]), ``w_x, w_y, w_z`` [rad/s], and 
 ``roll, pitch`` (vehicle attitude [rad], Z-Y'-X'') with which gravity is put back into the
 vehicle frame (a level road without them). Other columns are ignored.
 
-Any other CSV is read through a :class:`ColumnMap` (``--map FILE.toml``): per channel the
+Any other CSV is read through a :class:`ColumnMap` (``source.column_map = "map.toml"``): per channel the
 column, its unit and sign (or a product of two columns), whether the acceleration already
 contains gravity, the time column and unit. The presets below are column maps for formats
 met in practice; each documents how its axes map onto ISO 8855 (x forward, y left, z up).
@@ -82,6 +82,35 @@ class Channel:
         if self.times is not None:
             out = out * UNITS[self.times_unit] * table.numbers(self.times)
         return out
+
+
+MEANINGS: dict[str, str] = {
+    "time": "the time stamp",
+    "a_x": "the longitudinal acceleration (forward +) at the driver's eye, vehicle frame",
+    "a_y": "the lateral acceleration (left +) at the driver's eye, vehicle frame",
+    "a_z": "the vertical acceleration (up +) at the driver's eye, vehicle frame",
+    "w_x": "the roll rate (right side down +), vehicle frame",
+    "w_y": "the pitch rate (nose down +), vehicle frame",
+    "w_z": "the yaw rate (to the left +), vehicle frame",
+}
+"""What each channel of a column map is, for the missing-column hint."""
+
+MAP_HINT = (
+    "if your file has it under another name, unit or sign, map it with a column map: a TOML file with "
+    "[{channel}] column = \"your_name\", unit = \"...\", sign = 1 (see scenarios/sources/formats.py), "
+    "then set source.column_map = \"map.toml\" in the scenario (or --set source.column_map=map.toml)"
+)
+"""How to map a column, appended to the missing-column message."""
+
+
+def _check_columns(table: Table, column_map: ColumnMap) -> None:
+    """Every column the map needs is in the file (else: what it means and how to map it)."""
+    wanted = [("time", column_map.time, column_map.time_unit)]
+    for name in ("a_x", "a_y", "a_z", "w_x", "w_y", "w_z"):
+        channel = getattr(column_map, name)
+        wanted += [(name, column, channel.unit) for column in (channel.column, channel.times) if column is not None]
+    for name, column, unit in wanted:
+        table.require(column, f"{MEANINGS[name]} [{unit}]; {MAP_HINT.format(channel=name)}")
 
 
 def _acc(column: str | None, sign: float = 1.0, unit: str = "m/s^2", times: str | None = None) -> Channel:
@@ -252,6 +281,7 @@ def read_lap(path: str | Path, column_map: ColumnMap = GENERIC) -> ImportedLap:
     """
     source = str(path)
     table = read_table(path, column_map.comment_prefix)
+    _check_columns(table, column_map)
     time = UNITS[column_map.time_unit] * table.numbers(column_map.time)
     lines = table.lines
     keep = slice(None)

@@ -10,7 +10,7 @@ import numpy as np
 
 from scenarios.errors import InputError
 from scenarios.sources.formats import FORMATS, ColumnMap, ImportedLap, read_lap
-from scenarios.sources.motion import VehicleMotion
+from scenarios.sources.motion import MIN_SAMPLES, VehicleMotion
 
 DEFAULT_LAP: Path = Path(str(resources.files("scenarios") / "data" / "default_lap.csv"))
 """The embedded default lap: a QSS minimum-time lap of a sports car on a ~5 km road course,
@@ -66,10 +66,11 @@ class LapFile:
         motion = lap.motion
         end = np.inf if self.duration_s is None else self.start_s + self.duration_s
         keep = (motion.time_s >= self.start_s - 1e-9) & (motion.time_s <= end + 1e-9)
-        if keep.sum() < 2:
+        if keep.sum() < MIN_SAMPLES:
             raise InputError(
-                f"the replay window [{self.start_s}, {end}] s holds fewer than two samples (the lap lasts {motion.duration_s:.1f} s)",
-                source=str(self.file),
+                f"the replay window [{self.start_s}, {end}] s holds {keep.sum()} samples, fewer than the {MIN_SAMPLES} "
+                f"needed to resample it (the lap lasts {motion.duration_s:.1f} s)",
+                source=str(self.file), fix="widen source.start_s / source.duration_s",
             )
         time = motion.time_s[keep] - motion.time_s[keep][0]
         force, rate = motion.specific_force[keep], motion.angular_velocity[keep]

@@ -10,6 +10,13 @@ from scipy import signal
 
 from cueing.vestibular import CHANNELS, GRAVITY
 
+FILTER_ORDER = 4
+"""Order of the resampler's zero-phase Butterworth low-pass (:func:`resample`)."""
+
+MIN_SAMPLES = 3 * (FILTER_ORDER + 1) + 1
+"""Fewest samples a source needs to be resampled: ``scipy.signal.sosfiltfilt`` pads each end with
+``3 (2 sections + 1)`` samples of an order-4 filter and needs more than that [-]."""
+
 
 @dataclass(frozen=True)
 class VehicleMotion:
@@ -128,11 +135,11 @@ def resample(time_s: np.ndarray, values: np.ndarray, period_s: float) -> tuple[n
     grid = np.arange(n) * period_s
     cutoff = 0.8 * 0.5 / max(source_dt, period_s)  # Hz
     if source_dt < period_s:  # downsampling: anti-alias on the source samples
-        sos = signal.butter(4, cutoff, fs=1.0 / source_dt, output="sos")
+        sos = signal.butter(FILTER_ORDER, cutoff, fs=1.0 / source_dt, output="sos")
         values = signal.sosfiltfilt(sos, values, axis=0)
     out = np.column_stack([np.interp(grid, time_s - t0, values[:, i]) for i in range(values.shape[1])])
     if source_dt > period_s:  # upsampling: remove the interpolation's corners
-        sos = signal.butter(4, cutoff, fs=1.0 / period_s, output="sos")
+        sos = signal.butter(FILTER_ORDER, cutoff, fs=1.0 / period_s, output="sos")
         out = signal.sosfiltfilt(sos, out, axis=0)
     return grid, out
 

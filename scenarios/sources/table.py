@@ -34,13 +34,15 @@ class Table:
     rows: list[list[str]]
     lines: list[int]
 
-    def require(self, name: str) -> int:
-        """Index of column ``name``; a clear error (with the closest names) if it is absent."""
+    def require(self, name: str, meaning: str | None = None) -> int:
+        """Index of column ``name``; a clear error (the closest names, and ``meaning``) if it is absent."""
         if name in self.header:
             return self.header.index(name)
         close = difflib.get_close_matches(name, self.header, n=3, cutoff=0.5)
-        hint = f"did you mean {', '.join(repr(c) for c in close)}?" if close else f"columns present: {', '.join(self.header[:12])}{' ...' if len(self.header) > 12 else ''}"
-        raise InputError(f"required column '{name}' is missing", source=self.path, column=name, fix=hint)
+        present = f"columns present: {', '.join(self.header[:12])}{' ...' if len(self.header) > 12 else ''}"
+        hint = f"did you mean {', '.join(repr(c) for c in close)}?" if close else present
+        raise InputError(f"required column '{name}' is missing", source=self.path, column=name,
+                         fix=hint + (f"\n  '{name}' is {meaning}" if meaning else ""))
 
     def has(self, name: str) -> bool:
         """Whether the file has column ``name``."""

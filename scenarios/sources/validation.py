@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from scenarios.errors import InputError
+from scenarios.sources.motion import MIN_SAMPLES
 
 GAP_FACTOR = 3.0
 """An interval longer than this many median intervals is a gap [-]."""
@@ -55,10 +56,14 @@ def check_time(time_s: np.ndarray, source: str, column: str, lines: list[int]) -
     Raises
     ------
     InputError
-        Too few samples, duplicated or decreasing time stamps, or a gap too long to repair.
+        Too few samples (:data:`MIN_SAMPLES`), duplicated or decreasing time stamps, or a gap too long to repair.
     """
-    if len(time_s) < 2:
-        raise InputError("fewer than two samples", source=source, fix="a lap needs at least two time stamps")
+    if len(time_s) < MIN_SAMPLES:
+        raise InputError(
+            f"only {len(time_s)} samples: too short to resample (the low-pass filter needs at least {MIN_SAMPLES})",
+            source=source, column=column, row=lines[-1] if len(lines) else None,
+            fix=f"give at least {MIN_SAMPLES} rows (a lap is normally thousands; check that the file is complete)",
+        )
     dt = np.diff(time_s)
     bad = np.flatnonzero(dt <= 0.0)
     if bad.size:

@@ -165,3 +165,49 @@ def test_the_command_line_reports_a_bad_file_without_a_traceback(tmp_path):
     assert "Traceback" not in result.stderr
     debug = subprocess.run([sys.executable, "-m", "scenarios.apps.cli", "--debug", "run", "--lap", str(path), "--out", str(tmp_path / "out")], capture_output=True, text=True, cwd=ROOT)
     assert "Traceback" in debug.stderr
+
+
+def test_lap_too_short_to_filter(tmp_path):
+    rows = [f"{k * 0.05:.2f},1.0,0.5,0.0,0.0,0.0,0.1" for k in range(3)]  # off the 10 ms grid: it is filtered
+    error = fails(lap_file(tmp_path, rows), "only 3 samples: too short to resample")
+    assert (error.column, error.row) == ("time_s", 4) and "at least 16 rows" in error.fix
+
+
+def test_missing_column_says_what_it_is_and_how_to_map_it(tmp_path):
+    path = lap_file(tmp_path, [r.rsplit(",", 1)[0] for r in good_rows()], header="time_s,a_x,a_y,a_z,w_x,w_y")
+    fix = fails(path, "required column 'w_z' is missing").fix
+    assert "the yaw rate" in fix and "[rad/s]" in fix and "source.column_map" in fix
+
+
+def test_misspelt_scenario_gets_did_you_mean():
+    from scenarios.scenario import load_scenario
+
+    with pytest.raises(InputError, match="no scenario 'slalon'") as info:
+        load_scenario("slalon")
+    assert "did you mean slalom?" in info.value.fix
+
+
+@pytest.mark.parametrize(
+    ("item", "match"),
+    [
+        ("algorithm.mpc.weights.positon=[1,1,1,1,1,1]", "unknown key 'algorithm.mpc.weights.positon'"),
+        ("algorithm.mpc.weights.position=[1,2]", "algorithm.mpc.weights: MpcWeights.position needs 6"),
+        ("algorithm.mpc.preview=3", "algorithm.mpc.preview: expected true or false"),
+        ("algorithm.washout.surge.gain='x'", "algorithm.washout.surge.gain"),
+    ],
+)
+def test_set_errors_name_the_key_the_user_typed(item, match):
+    from scenarios.scenario import load_scenario
+
+    scenario = "lap-washout" if "washout" in item else "lap"
+    with pytest.raises(InputError, match=match) as info:
+        load_scenario(scenario, [item])
+    assert "algorithm.config" not in info.value.message
+
+
+def test_help_mentions_column_maps(capsys):
+    from scenarios.apps.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    assert "column map" in capsys.readouterr().out

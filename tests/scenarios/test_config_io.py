@@ -3,7 +3,9 @@ import pytest
 from cueing.mpc.config import MpcConfig
 from scenarios.config_io import apply_overrides, from_dict, parse_value, to_dict
 from scenarios.errors import InputError
-from scenarios.scenario import MpcSpec, WashoutSpec, library, load_scenario, scenario_from_dict
+from cueing.mpc.controller import MpcCueing
+from cueing.washout import ClassicalWashout
+from scenarios.scenario import library, load_scenario, scenario_from_dict
 from scenarios.sources.lap import LapFile
 from scenarios.sources.synthetic import Braking
 
@@ -41,10 +43,10 @@ def test_every_shipped_scenario_loads():
 
 def test_scenario_types_and_overrides():
     lap = load_scenario("lap", ["algorithm.mpc.preview=true", "duration_s=10"])
-    assert isinstance(lap.source, LapFile) and isinstance(lap.algorithm, MpcSpec)
+    assert isinstance(lap.source, LapFile) and lap.algorithm.cls is MpcCueing
     assert lap.algorithm.config.preview and lap.duration_s == 10.0
     assert isinstance(load_scenario("braking").source, Braking)
-    assert isinstance(load_scenario("lap-washout").algorithm, WashoutSpec)
+    assert load_scenario("lap-washout").algorithm.cls is ClassicalWashout
     other = load_scenario("lap", lap="some.csv", lap_format="forza")
     assert other.source == LapFile(path="some.csv", format="forza")
 

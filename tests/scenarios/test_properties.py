@@ -20,7 +20,8 @@ from cueing.washout import RotationalChannel, TiltChannel, TranslationalChannel,
 from platform_model.limits import DOF_NAMES, TABLE_1
 from scenarios.envelope import EnvelopeConfig
 from scenarios.apps.run import run_scenario
-from scenarios.scenario import MpcSpec, Scenario, WashoutSpec
+from scenarios.algorithms import AlgorithmSpec
+from scenarios.scenario import Scenario
 from scenarios.sources.synthetic import RandomMotion
 from scenarios.sources.validation import MAX_ACCELERATION, MAX_ANGULAR_VELOCITY
 from scenarios.targets import CueScaling
@@ -53,7 +54,7 @@ def _factors(n: int) -> st.SearchStrategy[tuple[float, ...]]:
 
 
 @st.composite
-def mpc_tunings(draw) -> MpcSpec:
+def mpc_tunings(draw) -> AlgorithmSpec:
     """The MPC with every weight within a factor 10 of its default, horizons and margins drawn."""
     base = MpcWeights()
     weights = MpcWeights(
@@ -69,11 +70,11 @@ def mpc_tunings(draw) -> MpcSpec:
         tilt_rate_limit_deg_s=draw(st.one_of(st.none(), st.floats(0.5, 10.0))),
         preview=draw(st.booleans()),
     )
-    return MpcSpec(config)
+    return AlgorithmSpec.of("mpc", config)
 
 
 @st.composite
-def washout_tunings(draw) -> WashoutSpec:
+def washout_tunings(draw) -> AlgorithmSpec:
     """The washout over the ranges of its random search (cueing/washout.py)."""
     def translational():
         return TranslationalChannel(draw(st.floats(0.7, 4.0)), 1.0, draw(st.floats(0.1, 1.5)), draw(st.floats(0.2, 1.0)))
@@ -85,7 +86,7 @@ def washout_tunings(draw) -> WashoutSpec:
         return RotationalChannel(draw(st.floats(0.3, 3.0)), 1.0, draw(st.floats(0.2, 1.0)))
 
     channels = {"surge": translational(), "sway": translational(), "heave": translational(), "tilt_pitch": tilt(), "tilt_roll": tilt()}
-    return WashoutSpec(WashoutConfig(**channels, roll=rotational(), pitch=rotational(), yaw=rotational()))
+    return AlgorithmSpec.of("washout", WashoutConfig(**channels, roll=rotational(), pitch=rotational(), yaw=rotational()))
 
 
 def envelopes() -> st.SearchStrategy[EnvelopeConfig]:
@@ -171,7 +172,7 @@ def test_the_default_mpc_and_washout_survive_the_largest_stimulus(tmp_path):
     """The boundary case on its own: 10 g and 10 rad/s with jumps, scaled 1:1 without limits."""
     source = RandomMotion(seed=7, force_amplitude=MAX_ACCELERATION, angular_amplitude=MAX_ANGULAR_VELOCITY, bandwidth_hz=5.0, jumps=4, duration_s=DURATION_S)
     scaling = CueScaling(gain=(1.0,) * 6, limit=None)
-    for name, algorithm in (("mpc", MpcSpec()), ("washout", WashoutSpec())):
+    for name, algorithm in (("mpc", AlgorithmSpec.of("mpc")), ("washout", AlgorithmSpec.of("washout"))):
         result = run_scenario(Scenario(name, "", source, scaling, algorithm, record=False), tmp_path / name)
         assert_inside_table_1(result)
         assert result.metrics.fault is None
@@ -180,7 +181,7 @@ def test_the_default_mpc_and_washout_survive_the_largest_stimulus(tmp_path):
 def test_tighter_envelope_fractions_are_obeyed_by_the_plant(tmp_path):
     source = RandomMotion(seed=3, force_amplitude=20.0, angular_amplitude=2.0, jumps=2, duration_s=DURATION_S)
     envelope = EnvelopeConfig(position_fraction=0.5, velocity_fraction=0.5, acceleration_fraction=0.5)
-    result = run_scenario(Scenario("tight", "", source, CueScaling(gain=(1.0,) * 6, limit=None), MpcSpec(replace(MpcConfig(), limit_margin=1.0)), envelope=envelope, record=False), tmp_path)
+    result = run_scenario(Scenario("tight", "", source, CueScaling(gain=(1.0,) * 6, limit=None), AlgorithmSpec.of("mpc", replace(MpcConfig(), limit_margin=1.0)), envelope=envelope, record=False), tmp_path)
     assert_inside_table_1(result, envelope)
     for d, use in result.metrics.dofs.items():
         assert use.velocity.peak_fraction <= 0.5 * 1.1, d  # servo overshoot on top of the half limit

@@ -5,7 +5,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from cueing.mpc.controller import MpcCueing
-from cueing.mpc.solvers import BACKENDS
+from cueing.mpc.solvers import BACKENDS, resolve_backend
 from platform_model.plant import PlatformPlant
 from platform_model.reference_point import ReferencePoint
 from scenarios.apps.bench import _recorded_qps, backends_on_identical_qps, dump_qps
@@ -52,7 +52,7 @@ def test_the_composed_step_gives_the_plain_closed_loop_trace(tmp_path):
     workspace = ReferencePoint(plant.design.geometry.eye).workspace(plant.limits, plant.design.stroke_limit())
     traces = {}
     for composed in (True, False):
-        algorithm = MpcCueing(scenario.algorithm.config, workspace, BACKENDS[scenario.algorithm.backend_name](), composed=composed)
+        algorithm = MpcCueing(scenario.algorithm.config, workspace, BACKENDS[resolve_backend(scenario.algorithm.config.backend)](), composed=composed)
         result = run_scenario(scenario, tmp_path / str(composed), algorithm=algorithm)
         traces[composed] = pq.read_table(result.trace_path)
     for name in traces[True].column_names:

@@ -10,7 +10,8 @@ from rerun.chunk import RrdReader
 
 from scenarios.apps import cli
 from scenarios.apps.run import run_scenario
-from scenarios.scenario import MpcSpec, load_scenario
+from scenarios.algorithms import AlgorithmSpec
+from scenarios.scenario import load_scenario
 
 STOP_AT = 250
 """Step at which the algorithm raises (not a multiple of the chunk size)."""
@@ -38,12 +39,11 @@ class InterruptedMpc:
     """The default MPC, interrupted at ``at_step`` by ``_error``."""
 
     at_step: int = STOP_AT
-    inner: MpcSpec = field(default_factory=MpcSpec)
+    inner: AlgorithmSpec = field(default_factory=lambda: AlgorithmSpec.of("mpc"))
     _error: BaseException | None = None
 
     def build(self, workspace, period_s):
         return _Interrupting(self.inner.build(workspace, period_s), self.at_step, self._error)
-
 
 def rows_per_entity(path):
     rows = {}
