@@ -193,4 +193,12 @@ def load_scenario(
         raise InputError("--format needs --lap")
     data = apply_overrides(data, overrides or [])
     data.setdefault("name", path.stem)
+    if lap is not None:
+        data["name"] = run_name(str(data["name"]), lap)
     return scenario_from_dict(data, str(path))
+
+
+def run_name(scenario_name: str, lap: str) -> str:
+    """The name of a scenario replaying ``lap``: the lap's file name (after the scenario's, unless the default)."""
+    stem = Path(lap).stem
+    return stem if scenario_name == "lap" else f"{scenario_name}-{stem}"

@@ -16,6 +16,8 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from scenarios.errors import CuebenchError
+from scenarios.outputs.metrics import scaling_text
+from scenarios.apps.folders import output_folder
 from scenarios.apps.run import RunResult, run_scenario
 from scenarios.scenario import library, load_scenario
 
@@ -37,25 +39,52 @@ def run_with_progress(scenario, out_dir: Path, description: str) -> RunResult:
         return run_scenario(scenario, out_dir, progress=progress)
 
 
+def _number(value: float | None, spec: str = ".3f") -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
 def summary_table(results: dict[str, RunResult]) -> Table:
-    """Per-channel tracking and workspace use, one column per run."""
+    """Per-channel tracking and workspace use, one column per run ("n/a": the channel's target is idle)."""
     table = Table(title="cue tracking (perceived, platform vs target) and workspace use")
     table.add_column("metric")
     for name in results:
         table.add_column(name, justify="right")
     first = next(iter(results.values())).metrics
     for channel in first.channels:
-        table.add_row(f"{channel} correlation", *[f"{r.metrics.channels[channel].correlation:.3f}" for r in results.values()])
+        cells = [(r.metrics.channels[channel].correlation, r.metrics.channels[channel].gain,
+                  r.metrics.channels[channel].normalised_error) for r in results.values()]
+        table.add_row(escape(f"{channel} correlation / gain / normalised error [-]"),
+                      *[" / ".join(_number(v, ".2f") for v in cell) for cell in cells])
     for channel in first.channels:
-        table.add_row(f"{channel} RMSE", *[f"{r.metrics.channels[channel].rmse:.3f}" for r in results.values()])
+        unit = "m/s²" if channel.startswith("f") else "rad/s"
+        table.add_row(escape(f"{channel} RMSE [{unit}]"), *[f"{r.metrics.channels[channel].rmse:.3f}" for r in results.values()])
     for dof in first.dofs:
-        table.add_row(f"{dof} peak position use", *[f"{r.metrics.dofs[dof].position.peak_fraction:.0%}" for r in results.values()])
-    table.add_row("workspace violations (plant)", *[str(r.metrics.total_violations) for r in results.values()])
-    table.add_row("envelope interventions", *[str(sum(d.envelope_interventions for d in r.metrics.dofs.values())) for r in results.values()])
+        table.add_row(escape(f"{dof} peak position use [% of Table 1]"),
+                      *[f"{r.metrics.dofs[dof].position.peak_fraction:.0%}" for r in results.values()])
+    table.add_row(escape("workspace violations (plant) [events]"), *[str(r.metrics.total_violations) for r in results.values()])
+    table.add_row(escape("envelope interventions [events]"),
+                  *[str(sum(d.envelope_interventions for d in r.metrics.dofs.values())) for r in results.values()])
     table.add_row(escape("peak tilt rate [deg/s]"), *[f"{r.metrics.peak_tilt_rate_deg_s:.2f}" for r in results.values()])
     table.add_row(escape("solve time median / p99 [ms]"), *[f"{1e3 * r.metrics.solver.median_s:.3f} / {1e3 * r.metrics.solver.p99_s:.3f}" for r in results.values()])
-    table.add_row("real-time factor", *[f"{r.real_time_factor:.1f}x" for r in results.values()])
+    table.add_row("real-time factor [-]", *[_number(r.real_time_factor, ".1f") for r in results.values()])
     return table
+
+
+def scaling_lines(results: dict[str, RunResult]) -> list[str]:
+    """The vehicle-to-target scaling each run used (one line when they agree)."""
+    lines: dict[str, list[str]] = {}
+    for name, result in results.items():
+        lines.setdefault(scaling_text(result.metrics), []).append(name)
+    if len(lines) == 1:
+        return list(lines)
+    return [f"{text}  <- {', '.join(names)}" for text, names in lines.items()]
+
+
+def print_results(results: dict[str, RunResult]) -> None:
+    """The summary table and the scaling in force, on standard output."""
+    Console().print(summary_table(results))
+    for line in scaling_lines(results):
+        print(line)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -64,11 +93,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from dataclasses import replace
 
         scenario = replace(scenario, record=False)
-    out = Path(args.out) if args.out else Path("runs") / scenario.name
+    out = output_folder(Path("runs") / scenario.name, args.out, args.force)
     result = run_with_progress(scenario, out, f"running {scenario.name}")
     for note in result.notes:
         console.print(f"[yellow]note:[/yellow] {note}")
-    Console().print(summary_table({scenario.name: result}))
+    print_results({scenario.name: result})
     print(f"outputs in {out}/ (trace.parquet, metrics.json{', run.rrd' if scenario.record else ''})")
     if scenario.record:
         print(f"open the recording with:  rerun {out / 'run.rrd'}")
@@ -88,8 +117,11 @@ def _cmd_list(args: argparse.Namespace) -> int:
 def _cmd_compare(args: argparse.Namespace) -> int:
     from scenarios.apps.compare import compare
 
-    report = compare(args.scenario, args.algorithms.split(","), args.variant, args.set, Path(args.out), args.lap, args.format, run=run_with_progress)
-    Console().print(summary_table(report.results))
+    default = Path("runs") / ("compare" if args.lap is None else f"compare-{Path(args.lap).stem}")
+    out = output_folder(default, args.out, args.force)
+    report = compare(args.scenario, args.algorithms.split(","), args.variant, args.set, out, args.lap, args.format,
+                     run=run_with_progress)
+    print_results(report.results)
     print(f"report: {report.path}")
     return 0
 
@@ -119,7 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a scenario closed loop")
     scenario_args(run)
-    run.add_argument("--out", help="output folder (default runs/<name>)")
+    run.add_argument("--out", help="output folder (default runs/<name>, numbered <name>-2, ... when it is taken)")
+    run.add_argument("--force", action="store_true", help="write into the output folder even if it holds a run")
     run.add_argument("--no-record", action="store_true", help="do not write the rerun recording")
     run.set_defaults(handler=_cmd_run)
 
@@ -130,7 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
     scenario_args(cmp_)
     cmp_.add_argument("--algorithms", default="mpc,washout", help="comma-separated: mpc, washout (default both)")
     cmp_.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=VALUE[,KEY=VALUE]", help="an extra run with overrides, e.g. 'calm:algorithm.mpc.weights.input_rate=[0.3,0.45,0.05,170,400,5]'")
-    cmp_.add_argument("--out", default="runs/compare", help="output folder (default runs/compare)")
+    cmp_.add_argument("--out", help="output folder (default runs/compare or runs/compare-<lap>, numbered when taken)")
+    cmp_.add_argument("--force", action="store_true", help="write into the output folder even if it holds a comparison")
     cmp_.set_defaults(handler=_cmd_compare)
 
     bench = sub.add_parser("bench", help="measure the speed of the cueing loop and the QP backends")

@@ -29,7 +29,7 @@ from scenarios.errors import InputError
 from scenarios.outputs.report import write_report
 from scenarios.apps.run import RunResult, run_scenario
 from scenarios.algorithms import settings_key
-from scenarios.scenario import Scenario, scenario_from_dict, scenario_path
+from scenarios.scenario import Scenario, run_name, scenario_from_dict, scenario_path
 from scenarios.outputs.trace import read_column
 
 LESS_TILT: tuple[str, ...] = ("algorithm.mpc.weights.position=[0.05, 0.06, 10.0, 60.0, 96.0, 2.0]",)
@@ -58,6 +58,7 @@ def _scenario_data(name_or_path: str, lap: str | None, lap_format: str | None) -
     data.setdefault("name", Path(path).stem)
     if lap is not None:
         data["source"] = {"type": "lap", "path": lap, "format": lap_format or "csv"}
+        data["name"] = run_name(str(data["name"]), lap)
     return data, str(path)
 
 

@@ -4,8 +4,15 @@ Definitions:
 
 - per channel: RMSE and Pearson correlation of the platform-perceived against the
   target-perceived motion, and the lag of the cross-correlation peak within +-2 s
-  (positive: the platform comes later). A channel where both signals are constant has
-  correlation 1 (nothing asked, nothing given); one constant against one varying, 0;
+  (positive: the platform comes later). The correlation ignores amplitude (a cue rendered
+  at half its size correlates as well as the full one), so beside it: the *gain*, the
+  least-squares slope of the platform on the target (both about their means; 1 renders
+  the full size, 0.5 half), and the *normalised error*, RMSE over the target's RMS (0 is
+  perfect, 1 as far off as not moving at all). A channel whose target is *idle* (its RMS
+  below :data:`IDLE_FRACTION` of the largest RMS among the channels of its kind, specific
+  forces or angular velocities, or below 1e-9) has no correlation, gain, normalised error
+  or lag: ``None`` in ``metrics.json``, "n/a" in tables. Where the target varies and the
+  platform does not, the correlation is 0;
 - per DOF, measured in the plant: the peak fraction of the Table 1 position, velocity and
   acceleration limits used; a *violation* is a measured value beyond its limit by more
   than :data:`VIOLATION_TOLERANCE` of the limit, counted as events (runs of consecutive
@@ -19,6 +26,7 @@ Definitions:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -37,15 +45,25 @@ VIOLATION_TOLERANCE = 0.005
 MAX_LAG_S = 2.0
 """Largest lag searched in the cross-correlation [s]."""
 
+IDLE_FRACTION = 0.01
+"""A channel whose target RMS is below this fraction of the largest of its kind is idle [-]."""
+
 
 
 @dataclass(frozen=True)
 class ChannelMetrics:
-    """Tracking of one perception channel (units of the channel)."""
+    """Tracking of one perception channel (see the module docstring; ``None``: idle channel)."""
 
     rmse: float
-    correlation: float
-    lag_s: float
+    """Root-mean-square error of platform against target, perceived [m/s^2 or rad/s]."""
+    correlation: float | None
+    """Pearson correlation [-]."""
+    lag_s: float | None
+    """Lag of the cross-correlation peak, platform behind target [s]."""
+    gain: float | None = None
+    """Least-squares slope of the platform on the target [-]."""
+    normalised_error: float | None = None
+    """RMSE over the target's RMS [-]."""
 
 
 @dataclass(frozen=True)
@@ -116,6 +134,13 @@ def correlation(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(a, b)[0, 1])
 
 
+def regression_gain(target: np.ndarray, platform: np.ndarray) -> float:
+    """Least-squares slope of ``platform`` on ``target``, both about their means [-] (0 for a constant target)."""
+    a = target - target.mean()
+    power = float(a @ a)
+    return float(a @ (platform - platform.mean()) / power) if power > 0 else 0.0
+
+
 def peak_lag(target: np.ndarray, platform: np.ndarray, period_s: float) -> float:
     """Lag of the cross-correlation peak of the platform behind the target [s]."""
     a, b = target - target.mean(), platform - platform.mean()
@@ -175,12 +200,21 @@ def compute_metrics(
     col = column
     n = len(col("time_s"))
     channels = {}
+    targets = {c: col(f"target_perceived_{c}") for c in CHANNELS}
+    rms = {c: float(np.sqrt(np.mean(v**2))) if n else 0.0 for c, v in targets.items()}
     for c in CHANNELS:
-        target, platform = col(f"target_perceived_{c}"), col(f"platform_perceived_{c}")
+        target, platform = targets[c], col(f"platform_perceived_{c}")
+        error = float(np.sqrt(np.mean((platform - target) ** 2))) if n else 0.0
+        kind = [rms[other] for other in CHANNELS if other[0] == c[0]]
+        if n < 2 or rms[c] < max(IDLE_FRACTION * max(kind), 1e-9):
+            channels[c] = ChannelMetrics(error, None, None)
+            continue
         channels[c] = ChannelMetrics(
-            rmse=float(np.sqrt(np.mean((platform - target) ** 2))) if n else 0.0,
-            correlation=correlation(target, platform) if n > 1 else 0.0,
-            lag_s=peak_lag(target, platform, period_s) if n > 1 else 0.0,
+            rmse=error,
+            correlation=correlation(target, platform),
+            lag_s=peak_lag(target, platform, period_s),
+            gain=regression_gain(target, platform),
+            normalised_error=error / rms[c],
         )
     dofs, total = {}, 0
     for i, d in enumerate(DOF_NAMES):
@@ -230,8 +264,34 @@ def is_finite(metrics: RunMetrics) -> bool:
     """Whether every number in the metrics is finite."""
     numbers = [metrics.peak_tilt_rate_deg_s, metrics.time_above_tilt_threshold_s]
     for ch in metrics.channels.values():
-        numbers += [ch.rmse, ch.correlation, ch.lag_s]
+        numbers += [v for v in (ch.rmse, ch.correlation, ch.lag_s, ch.gain, ch.normalised_error) if v is not None]
     for dof in metrics.dofs.values():
         numbers += [dof.position.peak_fraction, dof.velocity.peak_fraction, dof.acceleration.peak_fraction]
     numbers += [metrics.solver.median_s, metrics.solver.p99_s, metrics.solver.max_s]
     return all(math.isfinite(v) for v in numbers)
+
+
+def scaling_text(metrics: RunMetrics) -> str:
+    """One line on the vehicle-to-target scaling the run used (from its scenario summary)."""
+    scaling = metrics.scenario.get("scaling", {})
+    gain = ", ".join(f"{g:g}" for g in scaling.get("gain", ()))
+    limit = scaling.get("limit")
+    limit_text = "none" if limit is None else ", ".join(f"{v:g}" for v in limit) + " m/s^2 or rad/s"
+    return f"scaling of f_x, f_y, f_z, w_x, w_y, w_z: gain ({gain}), limit ({limit_text})"
+
+
+def metrics_from_dict(data: dict) -> RunMetrics:
+    """The :class:`RunMetrics` of a ``metrics.json`` (as written by the runner)."""
+    dofs = {
+        name: DofMetrics(*(LimitUse(**d[q]) for q in ("position", "velocity", "acceleration")),
+                         d["envelope_interventions"], d["envelope_time_s"])
+        for name, d in data["dofs"].items()
+    }
+    fields = {f.name for f in dataclasses.fields(RunMetrics)} - {"channels", "dofs", "solver", "notes"}
+    return RunMetrics(
+        channels={name: ChannelMetrics(**c) for name, c in data["channels"].items()},
+        dofs=dofs,
+        solver=SolverMetrics(**data["solver"]),
+        notes=tuple(data.get("notes", ())),
+        **{k: v for k, v in data.items() if k in fields},
+    )

@@ -25,6 +25,7 @@ from scipy import signal  # noqa: E402
 from cueing.vestibular import CHANNELS, GRAVITY, REST_STIMULUS, perceive  # noqa: E402
 from platform_model.limits import DOF_NAMES  # noqa: E402
 from scenarios.apps.run import RunResult  # noqa: E402
+from scenarios.outputs.metrics import scaling_text  # noqa: E402
 from scenarios.outputs.trace import read_column  # noqa: E402
 
 
@@ -32,12 +33,14 @@ def _col(result: RunResult, name: str) -> np.ndarray:
     return read_column(result.trace_path, name)
 
 
-def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float]]]:
-    """The table rows: (metric name, one number per run); every number finite."""
-    rows: list[tuple[str, list[float]]] = []
+def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float | None]]]:
+    """The table rows: (metric name, one number per run); every number finite, ``None`` for an idle channel."""
+    rows: list[tuple[str, list[float | None]]] = []
     ms = {name: r.metrics for name, r in results.items()}
     for c in CHANNELS:
         rows.append((f"{c} correlation [-]", [m.channels[c].correlation for m in ms.values()]))
+        rows.append((f"{c} gain [-]", [m.channels[c].gain for m in ms.values()]))
+        rows.append((f"{c} normalised error [-]", [m.channels[c].normalised_error for m in ms.values()]))
         rows.append((f"{c} RMSE [{'m/s^2' if c.startswith('f') else 'rad/s'}]", [m.channels[c].rmse for m in ms.values()]))
         rows.append((f"{c} lag [s]", [m.channels[c].lag_s for m in ms.values()]))
     for d in DOF_NAMES:
@@ -52,6 +55,12 @@ def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float]]]
     rows.append(("solve time p99 [ms]", [1e3 * m.solver.p99_s for m in ms.values()]))
     rows.append(("solve time max [ms]", [1e3 * m.solver.max_s for m in ms.values()]))
     return rows
+
+
+def _cell(value: float | None) -> str:
+    if value is None:
+        return "n/a"
+    return f"{value:.3f}" if abs(value) < 1000 else f"{value:.0f}"
 
 
 WINDOW_S = 60.0
@@ -70,7 +79,8 @@ def _figure5(results: dict[str, RunResult], path: Path) -> None:
         ax = axes[:, col]
         ax[0].plot(t, _window(result, "target_perceived_f_x"), label="target (perceived)")
         ax[0].plot(t, _window(result, "platform_perceived_f_x"), label="platform (perceived)")
-        ax[0].set_title(f"{name}: r = {result.metrics.channels['f_x'].correlation:.3f}")
+        fx = result.metrics.channels["f_x"]
+        ax[0].set_title(f"{name}: r = {_cell(fx.correlation)}, gain = {_cell(fx.gain)}")
         ax[0].set_ylabel("perceived f_x [m/s^2]")
         ax[0].legend(loc="upper right", fontsize=8)
         ax[1].plot(t, _window(result, "pos_x"), color="tab:green")
@@ -157,7 +167,8 @@ def write_report(out_dir: Path, results: dict[str, RunResult], scenario_name: st
         "|---|" + "---|" * len(names),
     ]
     for label, values in metrics_rows(results):
-        lines.append(f"| {label} | " + " | ".join(f"{v:.3f}" if abs(v) < 1000 else f"{v:.0f}" for v in values) + " |")
+        lines.append(f"| {label} | " + " | ".join(_cell(v) for v in values) + " |")
+    lines += ["", *sorted({scaling_text(r.metrics) for r in results.values()})]
     lines += ["", "Runs: " + ", ".join(f"`{name}/`" for name in names) + " (each with `run.rrd`, `trace.parquet`, `metrics.json`); all together: `compare.rrd`.", ""]
     lines += [f"![{figure}]({figure})" for figure in figures]
     path = out_dir / "report.md"
