@@ -15,7 +15,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from scenarios.errors import CuebenchError
+from scenarios.errors import CuebenchError, InputError
 from scenarios.outputs.metrics import scaling_text
 from scenarios.apps.folders import output_folder
 from scenarios.apps.run import RunResult, run_scenario
@@ -115,14 +115,38 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from scenarios.apps.compare import compare
+    from scenarios.apps.compare import compare, compare_runs
 
+    folders = [Path(item) for item in args.scenario if Path(item).is_dir()]
+    if folders:
+        if len(folders) != len(args.scenario) or len(folders) < 2:
+            raise InputError("compare takes one scenario, or two or more run folders", fix="cuebench compare runs/a runs/b")
+        if args.algorithms or args.variant or args.set or args.lap:
+            raise InputError("--algorithms, --variant, --set and --lap choose what to run; run folders are already run")
+        report = compare_runs(folders, output_folder(Path("runs") / "compare", args.out, args.force))
+        print_results(report.results)
+        print(f"report: {report.path}")
+        return 0
+    if len(args.scenario) > 1:
+        raise InputError(f"compare takes one scenario, got {len(args.scenario)}: {' '.join(args.scenario)}",
+                         fix="give one scenario (with --algorithms, --variant), or run folders")
+    args.scenario = args.scenario[0] if args.scenario else "lap"
+    args.algorithms = args.algorithms or "mpc,washout"
     default = Path("runs") / ("compare" if args.lap is None else f"compare-{Path(args.lap).stem}")
     out = output_folder(default, args.out, args.force)
     report = compare(args.scenario, args.algorithms.split(","), args.variant, args.set, out, args.lap, args.format,
                      run=run_with_progress)
     print_results(report.results)
     print(f"report: {report.path}")
+    return 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from scenarios.apps.show import format_keys, scenario_keys
+
+    scenario = load_scenario(args.scenario, args.set, args.lap, args.format)
+    print(f"# {scenario.name}: {scenario.description}  (* = differs from the default)")
+    print(format_keys(scenario_keys(scenario)))
     return 0
 
 
@@ -142,8 +166,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show Python tracebacks")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    def scenario_args(p: argparse.ArgumentParser) -> None:
-        p.add_argument("scenario", nargs="?", default="lap", help="a shipped scenario name (cuebench list) or a TOML file; default: lap")
+    def scenario_args(p: argparse.ArgumentParser, runs: bool = False) -> None:
+        if runs:
+            p.add_argument("scenario", nargs="*", metavar="SCENARIO | RUN_DIR",
+                           help="a shipped scenario name or a TOML file (default: lap), or two or more finished run "
+                                "folders to compare without running")
+        else:
+            p.add_argument("scenario", nargs="?", default="lap",
+                           help="a shipped scenario name (cuebench list) or a TOML file; default: lap")
         p.add_argument("--lap", help="replay this lap file instead of the scenario's source (its name names the run)")
         p.add_argument("--format", help="format of --lap: csv (default), forza, tum, iac; any other CSV layout is read "
                        "through a column map: --set source.column_map=map.toml (see scenarios/sources/formats.py)")
@@ -156,12 +186,17 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-record", action="store_true", help="do not write the rerun recording")
     run.set_defaults(handler=_cmd_run)
 
+    show = sub.add_parser("show", help="every key of a scenario with its value, default, unit and allowed range")
+    scenario_args(show)
+    show.set_defaults(handler=_cmd_show)
+
     lst = sub.add_parser("list", help="list the shipped scenarios")
     lst.set_defaults(handler=_cmd_list)
 
-    cmp_ = sub.add_parser("compare", help="run algorithms or tunings side by side and write a report")
-    scenario_args(cmp_)
-    cmp_.add_argument("--algorithms", default="mpc,washout", help="comma-separated: mpc, washout (default both)")
+    cmp_ = sub.add_parser("compare", help="run algorithms or tunings side by side (or read finished runs) and write a report")
+    scenario_args(cmp_, runs=True)
+    cmp_.add_argument("--algorithms", help="comma-separated algorithm types: mpc, washout, package.module:Class "
+                      "(default mpc,washout)")
     cmp_.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=VALUE[,KEY=VALUE]", help="an extra run with overrides, e.g. 'calm:algorithm.mpc.weights.input_rate=[0.3,0.45,0.05,170,400,5]'")
     cmp_.add_argument("--out", help="output folder (default runs/compare or runs/compare-<lap>, numbered when taken)")
     cmp_.add_argument("--force", action="store_true", help="write into the output folder even if it holds a comparison")

@@ -4,6 +4,9 @@
 runs each algorithm, and each variant (an MPC run with overrides, or ``NAME:FILE.toml``),
 into ``DIR/<name>/`` as a normal run, then writes ``DIR/report.md`` with its figures
 (:mod:`scenarios.outputs.report`) and ``DIR/compare.rrd``, one recording with all runs together.
+``cuebench compare RUN_DIR RUN_DIR ...`` writes the same report from finished runs (any
+algorithms, tunings or laps, as long as they share the target) without running anything
+(:func:`compare_runs`).
 Without a variant, the MPC also runs with a tuning that uses less tilt (``mpc-less-tilt``),
 as the paper's Fig. 7 does. The paper raised the weights on angular velocity; in this
 formulation the tilt rate is already held below 2.85 deg/s by a constraint, so rate
@@ -14,6 +17,8 @@ angles: four times heavier halves the tilt (43 % -> 24 %).
 
 from __future__ import annotations
 
+import json
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +31,7 @@ import rerun.blueprint as rrb
 from cueing.vestibular import CHANNELS
 from scenarios.config_io import apply_overrides, load_toml
 from scenarios.errors import InputError
+from scenarios.outputs.metrics import metrics_from_dict
 from scenarios.outputs.report import write_report
 from scenarios.apps.run import RunResult, run_scenario
 from scenarios.algorithms import settings_key
@@ -148,6 +154,66 @@ def compare(
         results[name] = runner(built, out_dir / name, f"running {name}")
     _combined_recording(out_dir / "compare.rrd", results)
     path = write_report(out_dir, results, scenario_name=base.get("name", scenario))
+    return Comparison(results, path)
+
+
+def load_run(folder: str | Path) -> RunResult:
+    """A finished run read back from its folder (``metrics.json`` and ``trace.parquet``)."""
+    folder = Path(folder)
+    path = folder / "metrics.json"
+    if not path.is_file() or not (folder / "trace.parquet").is_file():
+        raise InputError(f"{folder} is not a run folder (no metrics.json and trace.parquet)",
+                         fix="give folders written by cuebench run or cuebench compare")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        metrics = metrics_from_dict(data)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"cannot read the metrics ({exc!r})", source=str(path), fix="run it again") from None
+    wall = float(data.get("wall_time_s", math.nan))
+    return RunResult(folder, metrics, wall, metrics.duration_s, metrics.notes, data.get("phase_time_s", {}))
+
+
+def compare_runs(folders: list[str | Path], out_dir: Path = Path("runs/compare")) -> Comparison:
+    """The comparison report of finished runs, without running anything.
+
+    Parameters
+    ----------
+    folders : list of path
+        Run folders (``runs/<name>/``, or the per-run folders of an earlier comparison); the
+        folder names label the runs.
+    out_dir : pathlib.Path
+        Where ``report.md``, its figures and ``compare.rrd`` go.
+
+    Returns
+    -------
+    Comparison
+        The runs read back and the report path.
+
+    Raises
+    ------
+    InputError
+        A folder is not a run, two runs share a name, or the runs do not share the target.
+    """
+    results: dict[str, RunResult] = {}
+    for folder in folders:
+        result = load_run(folder)
+        name = Path(folder).resolve().name
+        if name in results:
+            raise InputError(f"two runs are named '{name}'", fix="rename or move one of the run folders")
+        results[name] = result
+    first_name, first = next(iter(results.items()))
+    target = {c: read_column(first.trace_path, f"target_perceived_{c}") for c in CHANNELS}
+    for name, result in list(results.items())[1:]:
+        for c in CHANNELS:
+            other = read_column(result.trace_path, f"target_perceived_{c}")
+            if len(other) != len(target[c]) or not np.allclose(other, target[c], atol=1e-9):
+                raise InputError(f"runs '{first_name}' and '{name}' have different targets ({c} differs)",
+                                 fix="compare runs of the same lap, scaling and duration")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _combined_recording(out_dir / "compare.rrd", results)
+    names = {r.metrics.scenario.get("name", "") for r in results.values()}
+    path = write_report(out_dir, results, scenario_name=names.pop() if len(names) == 1 else ", ".join(results))
     return Comparison(results, path)
 
 

@@ -271,7 +271,8 @@ def run_scenario(
         notes=run_notes,
         scenario=scenario.summary(),
     )
-    (out / "metrics.json").write_text(json.dumps(asdict(metrics), indent=2), encoding="utf-8")
+    timing = {"wall_time_s": wall, "phase_time_s": phases}  # for RunResult read back (cuebench compare RUN_DIR ...)
+    (out / "metrics.json").write_text(json.dumps({**asdict(metrics), **timing}, indent=2), encoding="utf-8")
     if error is not None:
         raise error
     return RunResult(out, metrics, wall, trace.rows_written * period, run_notes, phases)

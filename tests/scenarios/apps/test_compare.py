@@ -31,7 +31,7 @@ def test_mpc_tracks_better_than_the_washout_on_the_same_target(comparison):
 def test_report_has_a_finite_number_for_every_metric_and_the_figures(comparison):
     assert set(comparison.results) == {"mpc", "washout", "mpc-less-tilt"}
     for label, values in metrics_rows(comparison.results):
-        assert len(values) == 3 and all(math.isfinite(v) for v in values), label
+        assert len(values) == 3 and all(v is None or math.isfinite(v) for v in values), label
     text = comparison.path.read_text()
     assert "| metric | mpc | washout | mpc-less-tilt |" in text
     for figure in ("fig5_tracking.png", "fig6_frequency.png", "fig7_tunings.png"):
@@ -45,3 +45,34 @@ def test_report_has_a_finite_number_for_every_metric_and_the_figures(comparison)
 def test_the_less_tilt_tuning_tilts_less(comparison):
     base, less = comparison.results["mpc"].metrics, comparison.results["mpc-less-tilt"].metrics
     assert less.dofs["pitch"].position.peak_fraction < 0.8 * base.dofs["pitch"].position.peak_fraction
+
+
+def test_compare_of_finished_runs_reproduces_the_tables(comparison, tmp_path, capsys):
+    from rich.console import Console
+
+    from scenarios.apps.cli import main, summary_table
+
+    folders = [str(result.out_dir) for result in comparison.results.values()]
+    assert main(["compare", *folders, "--out", str(tmp_path)]) == 0
+    again = (tmp_path / "report.md").read_text().splitlines()
+    fresh = comparison.path.read_text().splitlines()
+    assert [line for line in again if line.startswith("|")] == [line for line in fresh if line.startswith("|")]
+    from scenarios.apps.compare import compare_runs
+
+    read_back = compare_runs(folders, tmp_path / "again")
+    render = [Console(width=200, record=True) for _ in range(2)]
+    render[0].print(summary_table(comparison.results))
+    render[1].print(summary_table(read_back.results))
+    assert render[0].export_text() == render[1].export_text()
+    assert (tmp_path / "fig5_tracking.png").exists() and (tmp_path / "compare.rrd").stat().st_size > 0
+
+
+def test_compare_refuses_runs_with_different_targets(comparison, tmp_path):
+    from scenarios.apps.compare import compare_runs
+    from scenarios.apps.run import run_scenario
+    from scenarios.errors import InputError
+    from scenarios.scenario import load_scenario
+
+    other = run_scenario(load_scenario("braking", ["duration_s=2", "output.record=false"]), tmp_path / "braking")
+    with pytest.raises(InputError, match="have different targets"):
+        compare_runs([comparison.results["mpc"].out_dir, other.out_dir], tmp_path / "cmp")

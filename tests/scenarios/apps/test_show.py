@@ -1,0 +1,27 @@
+"""``cuebench show``: every key, with units and ranges from the dataclass docstrings, each one settable."""
+
+from scenarios.apps.cli import main
+from scenarios.apps.show import scenario_keys
+from scenarios.scenario import load_scenario
+
+
+def test_show_lists_every_key_with_its_unit_and_range(capsys):
+    assert main(["show", "lap", "--set", "algorithm.mpc.preview=true"]) == 0
+    out = capsys.readouterr().out
+    lines = {line.split()[1] if line.startswith("*") else line.split()[0]: line for line in out.splitlines()[1:]}
+    assert lines["algorithm.mpc.preview"].startswith("*")  # differs from the default
+    keys = {k.key: k for k in scenario_keys(load_scenario("lap"))}
+    assert set(keys) <= set(lines)
+    assert keys["algorithm.mpc.weights.position"].unit == "m^-2"
+    assert keys["plant.control_period_s"].unit == "s" and "integer multiple" in keys["plant.control_period_s"].allowed
+    assert keys["algorithm.mpc.backend"].allowed == '"auto" | "piqp" | "daqp"'
+    assert keys["envelope.hold_fault_s"].default == "0.5" and keys["source.type"].value == '"lap"'
+
+
+def test_every_key_shown_is_a_key_set_accepts():
+    for scenario in ("lap", "lap-washout", "slalom"):
+        for key in scenario_keys(load_scenario(scenario)):
+            if key.value == "(none)" or key.key in ("name", "description", "source.type", "algorithm.type"):
+                continue
+            again = load_scenario(scenario, [f"{key.key}={key.value}"])
+            assert {k.key: k.value for k in scenario_keys(again)}[key.key] == key.value, key.key
