@@ -53,13 +53,13 @@ def summary_table(results: dict[str, RunResult]) -> Table:
     for channel in first.channels:
         cells = [(r.metrics.channels[channel].correlation, r.metrics.channels[channel].gain,
                   r.metrics.channels[channel].normalised_error) for r in results.values()]
-        table.add_row(escape(f"{channel} correlation / gain / normalised error [-]"),
+        table.add_row(escape(f"{channel} r / gain / norm. error [-]"),
                       *[" / ".join(_number(v, ".2f") for v in cell) for cell in cells])
     for channel in first.channels:
         unit = "m/s²" if channel.startswith("f") else "rad/s"
         table.add_row(escape(f"{channel} RMSE [{unit}]"), *[f"{r.metrics.channels[channel].rmse:.3f}" for r in results.values()])
     for dof in first.dofs:
-        table.add_row(escape(f"{dof} peak position use [% of Table 1]"),
+        table.add_row(escape(f"{dof} peak use of Table 1 [%]"),
                       *[f"{r.metrics.dofs[dof].position.peak_fraction:.0%}" for r in results.values()])
     table.add_row(escape("workspace violations (plant) [events]"), *[str(r.metrics.total_violations) for r in results.values()])
     table.add_row(escape("envelope interventions [events]"),

@@ -29,9 +29,11 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from cueing.vestibular import CHANNELS
+from platform_model.limits import DOF_NAMES, TABLE_1
 from scenarios.config_io import apply_overrides, load_toml
 from scenarios.errors import InputError
 from scenarios.outputs.metrics import metrics_from_dict
+from scenarios.outputs.recording import LIMIT_RGB, TARGET_COLOUR, run_colours
 from scenarios.outputs.report import write_report
 from scenarios.apps.run import RunResult, run_scenario
 from scenarios.algorithms import settings_key
@@ -217,22 +219,52 @@ def compare_runs(folders: list[str | Path], out_dir: Path = Path("runs/compare")
     return Comparison(results, path)
 
 
+COMPARED_DOFS = ("x", "y", "roll", "pitch", "yaw")
+"""The DOFs whose positions the combined recording shows, with their Table 1 limits."""
+
+
 def _combined_recording(path: Path, results: dict[str, RunResult]) -> None:
-    """One recording with every run's perceived cues, surge and pitch, viewed together."""
+    """One recording with every run's perceived cues and DOF positions, each run in its own fixed colour.
+
+    The target is grey in every panel, each run has the colour :func:`run_colours` gives it,
+    and the Table 1 position limits are thin red lines named "Table 1 limit".
+    """
     rec = rr.RecordingStream("cuebench-compare", recording_id="compare", send_properties=False)
-    views = [rrb.TimeSeriesView(origin="/", contents=[f"/{c}/**"], name=f"perceived {c}") for c in CHANNELS[:2]]
-    views += [rrb.TimeSeriesView(origin="/", contents=["/x/**"], name="surge x [m]"), rrb.TimeSeriesView(origin="/", contents=["/pitch/**"], name="pitch [deg]")]
-    rec.save(str(path), default_blueprint=rrb.Blueprint(rrb.Vertical(*views)))
+    units = {c: "m/s^2" if c.startswith("f") else "rad/s" for c in CHANNELS}
+    dof_units = {d: "m" if d in ("x", "y", "z") else "deg" for d in DOF_NAMES}
+    views = [rrb.TimeSeriesView(origin=f"/{c}", name=f"perceived {c} [{units[c]}]") for c in CHANNELS]
+    views += [rrb.TimeSeriesView(origin=f"/{d}", name=f"{d} [{dof_units[d]}]") for d in COMPARED_DOFS]
+    rec.save(str(path), default_blueprint=rrb.Blueprint(rrb.Grid(*views)))
+    rec.send_recording_name(f"compare: {', '.join(results)}")
+    colours = run_colours(results)
+    for c in CHANNELS:
+        rec.log(f"/{c}/target", rr.SeriesLines(names="target (perceived)", colors=[TARGET_COLOUR]), static=True)
+    for d in COMPARED_DOFS:
+        for side in ("limit_low", "limit_high"):
+            rec.log(f"/{d}/{side}", rr.SeriesLines(names="Table 1 limit", colors=[LIMIT_RGB], widths=[0.75]), static=True)
+    for name in results:
+        for entity in (*CHANNELS, *COMPARED_DOFS):
+            rec.log(f"/{entity}/{name}", rr.SeriesLines(names=name, colors=[colours[name]]), static=True)
     first = next(iter(results.values()))
     time = read_column(first.trace_path, "time_s")
     index = [rr.TimeColumn("time", duration=time)]
+
+    def send(entity: str, t: list, values: np.ndarray) -> None:
+        rec.send_columns(entity, indexes=t, columns=rr.Scalars.columns(scalars=values))
+
     for c in CHANNELS:
-        rec.send_columns(f"/{c}/target", indexes=index, columns=rr.Scalars.columns(scalars=read_column(first.trace_path, f"target_perceived_{c}")))
+        send(f"/{c}/target", index, read_column(first.trace_path, f"target_perceived_{c}"))
+    ends = [rr.TimeColumn("time", duration=np.array([time[0], time[-1]]))]
+    for d in COMPARED_DOFS:
+        bound = TABLE_1.dof(d).position * (1.0 if dof_units[d] == "m" else np.degrees(1.0))
+        send(f"/{d}/limit_low", ends, np.full(2, -bound))
+        send(f"/{d}/limit_high", ends, np.full(2, bound))
     for name, result in results.items():
         t = [rr.TimeColumn("time", duration=read_column(result.trace_path, "time_s"))]
         for c in CHANNELS:
-            rec.send_columns(f"/{c}/{name}", indexes=t, columns=rr.Scalars.columns(scalars=read_column(result.trace_path, f"platform_perceived_{c}")))
-        rec.send_columns(f"/x/{name}", indexes=t, columns=rr.Scalars.columns(scalars=read_column(result.trace_path, "pos_x")))
-        rec.send_columns(f"/pitch/{name}", indexes=t, columns=rr.Scalars.columns(scalars=np.degrees(read_column(result.trace_path, "pos_pitch"))))
+            send(f"/{c}/{name}", t, read_column(result.trace_path, f"platform_perceived_{c}"))
+        for d in COMPARED_DOFS:
+            values = read_column(result.trace_path, f"pos_{d}")
+            send(f"/{d}/{name}", t, values if dof_units[d] == "m" else np.degrees(values))
     rec.flush()
     rec.disconnect()

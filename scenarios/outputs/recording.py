@@ -19,6 +19,7 @@ the workspace, the actuators and the solver.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import mujoco
@@ -32,6 +33,30 @@ from platform_model.rig import ACTUATORS, JACKS, MOVING_BODIES
 from scenarios.outputs.trace import COLUMN_INDEX
 
 _ANGULAR = {"roll", "pitch", "yaw"}
+
+LIMIT_RGB = (200, 40, 40)
+"""Colour of every limit line (Table 1, jack strokes): thin and red, a limit, not data."""
+
+
+TARGET_COLOUR = (110, 110, 110)
+"""The target's colour in every figure and recording (a neutral grey) [RGB 0-255]."""
+
+ALGORITHM_COLOURS = {"mpc": (31, 119, 180), "washout": (255, 127, 14), "optimal": (44, 160, 44)}
+"""The colour of the first run of each shipped algorithm type [RGB 0-255]."""
+
+OTHER_COLOURS = ((214, 39, 40), (148, 103, 189), (140, 86, 75), (227, 119, 194), (188, 189, 34), (23, 190, 207))
+"""Colours of further runs (other tunings, other algorithms), in order [RGB 0-255]."""
+
+
+def run_colours(results: Mapping) -> dict[str, tuple[int, int, int]]:
+    """A fixed, distinct colour per run: the algorithm's own for its first run, then the next free one."""
+    colours: dict[str, tuple[int, int, int]] = {}
+    spare = iter(OTHER_COLOURS)
+    for name, result in results.items():
+        kind = result.metrics.scenario.get("algorithm", {}).get("type")
+        own = ALGORITHM_COLOURS.get(kind)
+        colours[name] = own if own is not None and own not in colours.values() else next(spare, (0, 0, 0))
+    return colours
 
 
 def _display(dof: str, values: np.ndarray) -> np.ndarray:
@@ -54,10 +79,15 @@ def blueprint() -> rrb.Blueprint:
         rrb.TimeSeriesView(origin="/dof/pitch", name="pitch [deg]"),
         name="Fig. 5",
     )
-    cues = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/cues/{c}", name=f"perceived {c}") for c in CHANNELS], name="cues")
-    dofs = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/dof/{d}", name=d) for d in DOF_NAMES], name="workspace")
-    actuators = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/actuators/{a}", name=a) for a in ACTUATORS], name="actuators")
-    solver = rrb.Vertical(rrb.TimeSeriesView(origin="/solver/time_ms"), rrb.TimeSeriesView(origin="/solver/status"), name="solver")
+    cues = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/cues/{c}", name=f"perceived {c} [{'m/s^2' if c[0] == 'f' else 'rad/s'}]")
+                      for c in CHANNELS], name="cues")
+    dofs = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/dof/{d}", name=f"{d} [{'deg' if d in _ANGULAR else 'm'}]")
+                      for d in DOF_NAMES], name="workspace")
+    actuators = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/actuators/{a}", name=f"{a} [{'deg' if a == 'yaw_actuator' else 'm'}]")
+                           for a in ACTUATORS], name="actuators")
+    solver = rrb.Vertical(rrb.TimeSeriesView(origin="/solver/time_ms", name="solve time [ms]"),
+                          rrb.TimeSeriesView(origin="/solver/status", name="solver status [0 ok, 1 fallback, 2 hold]"),
+                          name="solver")
     return rrb.Blueprint(
         rrb.Horizontal(rrb.Spatial3DView(origin="/rig", name="rig"), rrb.Tabs(fig5, cues, dofs, actuators, solver), column_shares=[2, 3]),
         collapse_panels=True,
@@ -99,6 +129,7 @@ class RunRecording:
     def __init__(self, path: Path, model: mujoco.MjModel, limits: WorkspaceLimits, stroke_range: np.ndarray, recording_id: str) -> None:
         self._rec = rr.RecordingStream("cuebench", recording_id=recording_id, send_properties=False)
         self._rec.save(str(path), default_blueprint=blueprint())
+        self._rec.send_recording_name(recording_id)
         self._limits = limits
         self._strokes = stroke_range
         self._first_time: float | None = None
@@ -108,16 +139,19 @@ class RunRecording:
     def _log_static(self, model: mujoco.MjModel) -> None:
         rec = self._rec
         for c in CHANNELS:
-            rec.log(f"/cues/{c}/target", rr.SeriesLines(names="target (perceived)", colors=[[31, 119, 180]]), static=True)
-            rec.log(f"/cues/{c}/platform", rr.SeriesLines(names="platform (perceived)", colors=[[255, 127, 14]]), static=True)
+            rec.log(f"/cues/{c}/target", rr.SeriesLines(names="target (perceived)", colors=[TARGET_COLOUR]), static=True)
+            rec.log(f"/cues/{c}/platform", rr.SeriesLines(names="platform (perceived)", colors=[ALGORITHM_COLOURS["mpc"]]), static=True)
         for d in DOF_NAMES:
             unit = "deg" if d in _ANGULAR else "m"
             rec.log(f"/dof/{d}/position", rr.SeriesLines(names=f"measured [{unit}]"), static=True)
             rec.log(f"/dof/{d}/command", rr.SeriesLines(names=f"setpoint [{unit}]"), static=True)
             for side in ("limit_low", "limit_high"):
-                rec.log(f"/dof/{d}/{side}", rr.SeriesLines(names="Table 1", colors=[[200, 40, 40]]), static=True)
+                rec.log(f"/dof/{d}/{side}", rr.SeriesLines(names="Table 1 limit", colors=[LIMIT_RGB], widths=[0.75]), static=True)
         for a in ACTUATORS:
             rec.log(f"/actuators/{a}/position", rr.SeriesLines(names="position"), static=True)
+            for side in ("stroke_low", "stroke_high"):
+                rec.log(f"/actuators/{a}/{side}", rr.SeriesLines(names="stroke limit", colors=[LIMIT_RGB], widths=[0.75]),
+                        static=True)
         rec.log("/solver/time_ms", rr.SeriesLines(names="solve time [ms]"), static=True)
         rec.log("/solver/status", rr.SeriesPoints(names="status (0 ok, 1 fallback, 2 hold)"), static=True)
         rec.log("/rig", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)

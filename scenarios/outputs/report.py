@@ -4,11 +4,16 @@
   per DOF the peak use of the Table 1 position, velocity and acceleration limits with the
   violations measured in the plant and the envelope's clamps; tilt rate; solver time.
 - Fig. 5: perceived longitudinal specific force (target vs. platform), surge displacement
-  and pitch angle, per run, over the first minute (the paper's tracking figure).
+  and pitch angle, per run, over the whole run (the paper's tracking figure); the same for
+  the lateral channel (f_y with sway and roll) and the yaw channel (w_z with yaw), the tilt
+  rate against its threshold and the six DOFs' use of Table 1 (:mod:`scenarios.outputs.figures`).
 - Fig. 6: frequency content (Welch power spectral density) of the two contributions to
   the platform's perceived longitudinal specific force: pitch (tilt, ``-g sin(pitch)``) and
   translation (the rest of the eye-point accelerometer's x reading), each perceived.
 - Fig. 7: the MPC runs with different tunings: perceived tracking and pitch angle.
+
+Frequency axes show 0.01-10 Hz (below, the lap's length; above, the servos) and six
+decades below the largest power.
 """
 
 from __future__ import annotations
@@ -23,8 +28,9 @@ import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 
 from cueing.vestibular import CHANNELS, GRAVITY, REST_STIMULUS, perceive  # noqa: E402
-from platform_model.limits import DOF_NAMES  # noqa: E402
+from platform_model.limits import DOF_NAMES, TABLE_1  # noqa: E402
 from scenarios.apps.run import RunResult  # noqa: E402
+from scenarios.outputs.figures import LIMIT_STYLE, channel_figure, tilt_rate_figure, workspace_figure  # noqa: E402
 from scenarios.outputs.metrics import scaling_text  # noqa: E402
 from scenarios.outputs.trace import read_column  # noqa: E402
 
@@ -63,39 +69,6 @@ def _cell(value: float | None) -> str:
     return f"{value:.3f}" if abs(value) < 1000 else f"{value:.0f}"
 
 
-WINDOW_S = 60.0
-"""Time-series figures show the first minute, so the events stay readable."""
-
-
-def _window(result: RunResult, name: str) -> np.ndarray:
-    values = _col(result, name)
-    return values[: int(round(WINDOW_S / 0.01))]
-
-
-def _figure5(results: dict[str, RunResult], path: Path) -> None:
-    fig, axes = plt.subplots(3, len(results), figsize=(5.5 * len(results), 8), sharex=True, squeeze=False)
-    for col, (name, result) in enumerate(results.items()):
-        t = _window(result, "time_s")
-        ax = axes[:, col]
-        ax[0].plot(t, _window(result, "target_perceived_f_x"), label="target (perceived)")
-        ax[0].plot(t, _window(result, "platform_perceived_f_x"), label="platform (perceived)")
-        fx = result.metrics.channels["f_x"]
-        ax[0].set_title(f"{name}: r = {_cell(fx.correlation)}, gain = {_cell(fx.gain)}")
-        ax[0].set_ylabel("perceived f_x [m/s^2]")
-        ax[0].legend(loc="upper right", fontsize=8)
-        ax[1].plot(t, _window(result, "pos_x"), color="tab:green")
-        ax[1].axhline(0.5, color="tab:red", lw=0.8)
-        ax[1].axhline(-0.5, color="tab:red", lw=0.8)
-        ax[1].set_ylabel("surge x [m]")
-        ax[2].plot(t, np.degrees(_window(result, "pos_pitch")), color="tab:purple")
-        ax[2].set_ylabel("pitch [deg]")
-        ax[2].set_xlabel("time [s]")
-    fig.suptitle("Fig. 5: perceived longitudinal tracking, surge displacement and pitch (tilt)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-
-
 def tilt_and_translation(result: RunResult, period_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Perceived contributions of tilt and of translation to the platform's f_x."""
     f_x = _col(result, "platform_f_x")
@@ -108,15 +81,31 @@ def tilt_and_translation(result: RunResult, period_s: float) -> tuple[np.ndarray
     return parts[0], parts[1]
 
 
+PSD_BAND_HZ = (0.01, 10.0)
+"""Frequency axis of the spectra [Hz]."""
+
+PSD_DECADES = 6
+"""Dynamic range of the spectra's power axis, in decades below the largest power [-]."""
+
+PSD_SEGMENT = 8192
+"""Welch segment length [samples]: 82 s at 100 Hz, a resolution of 0.012 Hz."""
+
+
 def _figure6(results: dict[str, RunResult], path: Path, period_s: float) -> None:
     fig, axes = plt.subplots(1, len(results), figsize=(5.5 * len(results), 4), sharey=True, squeeze=False)
     for ax, (name, result) in zip(axes[0], results.items()):
         tilt, translation = tilt_and_translation(result, period_s)
         target = _col(result, "target_perceived_f_x")
-        segment = min(4096, len(target))
+        segment = min(PSD_SEGMENT, len(target))
+        peak = 0.0
         for data, label in ((target, "target"), (tilt, "pitch (tilt)"), (translation, "longitudinal (translation)")):
             freq, power = signal.welch(data - data.mean(), fs=1.0 / period_s, nperseg=segment)
+            shown = (freq >= PSD_BAND_HZ[0]) & (freq <= PSD_BAND_HZ[1])
+            peak = max(peak, float(power[shown].max(initial=0.0)))
             ax.loglog(freq[1:], power[1:], label=label)
+        ax.set_xlim(*PSD_BAND_HZ)
+        if peak > 0:
+            ax.set_ylim(peak * 10.0**-PSD_DECADES, peak * 3)
         ax.set_title(name)
         ax.set_xlabel("frequency [Hz]")
         ax.grid(True, which="both", alpha=0.3)
@@ -129,18 +118,20 @@ def _figure6(results: dict[str, RunResult], path: Path, period_s: float) -> None
 
 
 def _figure7(results: dict[str, RunResult], path: Path) -> None:
-    fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(12, 6), sharex=True)
     first = next(iter(results.values()))
-    t = _window(first, "time_s")
-    axes[0].plot(t, _window(first, "target_perceived_f_x"), color="black", lw=1.0, label="target (perceived)")
+    t = _col(first, "time_s")
+    axes[0].plot(t, _col(first, "target_perceived_f_x"), color="0.35", lw=1.0, label="target (perceived)")
     for name, result in results.items():
-        axes[0].plot(_window(result, "time_s"), _window(result, "platform_perceived_f_x"), label=name)
-        axes[1].plot(_window(result, "time_s"), np.degrees(_window(result, "pos_pitch")), label=name)
+        axes[0].plot(_col(result, "time_s"), _col(result, "platform_perceived_f_x"), lw=0.9, label=name)
+        axes[1].plot(_col(result, "time_s"), np.degrees(_col(result, "pos_pitch")), lw=0.9, label=name)
+    for sign in (1, -1):
+        axes[1].axhline(sign * np.degrees(TABLE_1.pitch.position), **LIMIT_STYLE)
     axes[0].set_ylabel("perceived f_x [m/s^2]")
     axes[1].set_ylabel("pitch [deg]")
     axes[1].set_xlabel("time [s]")
     axes[0].legend(fontsize=8)
-    fig.suptitle("Fig. 7: two MPC tunings, with different use of the platform")
+    fig.suptitle(f"Fig. 7: MPC tunings, with different use of the platform (whole run, 0-{t[-1]:.0f} s)")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -149,10 +140,15 @@ def _figure7(results: dict[str, RunResult], path: Path) -> None:
 def write_report(out_dir: Path, results: dict[str, RunResult], scenario_name: str, period_s: float = 0.01) -> Path:
     """Write ``report.md`` and its figures into ``out_dir``; return the report's path."""
     out_dir = Path(out_dir)
-    _figure5(results, out_dir / "fig5_tracking.png")
+    channel_figure(results, out_dir / "fig5_tracking.png", "f_x", ("x", "pitch"),
+                   "Fig. 5: perceived longitudinal tracking, surge and pitch (tilt)")
+    channel_figure(results, out_dir / "lateral.png", "f_y", ("y", "roll"), "Perceived lateral tracking, sway and roll (tilt)")
+    channel_figure(results, out_dir / "yaw.png", "w_z", ("yaw",), "Perceived yaw rate and yaw")
+    tilt_rate_figure(results, out_dir / "tilt_rate.png")
+    workspace_figure(results, out_dir / "workspace.png")
     _figure6(results, out_dir / "fig6_frequency.png", period_s)
     mpc_runs = {name: r for name, r in results.items() if r.metrics.scenario.get("algorithm", {}).get("type") == "mpc"}
-    figures = ["fig5_tracking.png", "fig6_frequency.png"]
+    figures = ["fig5_tracking.png", "lateral.png", "yaw.png", "tilt_rate.png", "workspace.png", "fig6_frequency.png"]
     if len(mpc_runs) >= 2:
         _figure7(mpc_runs, out_dir / "fig7_tunings.png")
         figures.append("fig7_tunings.png")

@@ -31,7 +31,7 @@ def test_generic_format_units_signs_and_gravity(tmp_path):
 
 def test_generic_format_puts_gravity_back_with_the_attitude(tmp_path):
     roll, pitch = math.radians(3.0), math.radians(-2.0)
-    rows = [[0.01 * k, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, roll, pitch] for k in range(5)]
+    rows = [[0.01 * k, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, roll, pitch] for k in range(20)]
     lap = read_lap(write_csv(tmp_path / "lap.csv", ["time_s", "a_x", "a_y", "a_z", "w_x", "w_y", "w_z", "roll", "pitch"], rows))
     f = lap.motion.specific_force[0]
     np.testing.assert_allclose(f, GRAVITY * np.array([-math.sin(pitch), math.sin(roll) * math.cos(pitch), math.cos(roll) * math.cos(pitch)]))

@@ -6,22 +6,20 @@ from dataclasses import asdict
 import numpy as np
 
 from cueing.vestibular import CHANNELS
-from platform_model.limits import DOF_NAMES, TABLE_1
+from platform_model.limits import TABLE_1
 from scenarios.outputs.metrics import compute_metrics, metrics_from_dict
+from scenarios.outputs.trace import COLUMNS
 
 N = 2000
 
 
 def trace(target: dict, platform: dict):
     """A column getter: the given perceived channels, zeros elsewhere (a platform at rest)."""
-    t = np.arange(N) * 0.01
-    columns = {"time_s": t, "solve_time_s": np.zeros(N), "solver_status": np.zeros(N)}
+    columns = {column.name: np.zeros(N) for column in COLUMNS}
+    columns["time_s"] = np.arange(N) * 0.01
     for c in CHANNELS:
         columns[f"target_perceived_{c}"] = target.get(c, np.zeros(N))
         columns[f"platform_perceived_{c}"] = platform.get(c, np.zeros(N))
-    for d in DOF_NAMES:
-        for prefix in ("pos_", "vel_", "acc_", "envelope_"):
-            columns[prefix + d] = np.zeros(N)
     return lambda name: columns[name]
 
 

@@ -1,0 +1,128 @@
+"""Report figures of every channel over the whole run: tracking with the DOFs that render it,
+the tilt rate against its threshold, and the use of all six DOFs normalised to Table 1.
+
+Every time axis covers the whole run (the title says so); the Table 1 limits come from
+:data:`platform_model.limits.TABLE_1`, drawn as dashed red lines (limits, not data).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from platform_model.limits import DOF_NAMES, TABLE_1  # noqa: E402
+from scenarios.outputs.trace import read_column  # noqa: E402
+
+LIMIT_STYLE = {"color": "tab:red", "ls": "--", "lw": 0.9}
+"""How a limit line is drawn (dashed red, thin): a limit, not a signal."""
+
+DOF_UNITS = {"x": ("m", 1.0), "y": ("m", 1.0), "z": ("m", 1.0),
+             "roll": ("deg", np.degrees(1.0)), "pitch": ("deg", np.degrees(1.0)), "yaw": ("deg", np.degrees(1.0))}
+"""Display unit and factor from SI of each DOF's position."""
+
+CHANNEL_UNITS = {"f": "m/s^2", "w": "rad/s"}
+"""Unit of a perceived channel by its first letter."""
+
+
+def _span(time: np.ndarray) -> str:
+    return f"whole run, {time[0]:.0f}-{time[-1]:.0f} s" if len(time) else "empty run"
+
+
+def channel_figure(results: Mapping, path: Path, channel: str, dofs: tuple[str, ...], title: str) -> None:
+    """Perceived ``channel`` (target vs platform) and the DOF positions that render it, one column per run.
+
+    Parameters
+    ----------
+    results : mapping of str to RunResult
+        The runs (anything with ``trace_path`` and ``metrics``).
+    path : pathlib.Path
+        The PNG to write.
+    channel : str
+        Perception channel, e.g. ``f_y``.
+    dofs : tuple of str
+        DOFs drawn below it with their Table 1 position limits, e.g. ``("y", "roll")``.
+    title : str
+        Figure title (the time span is added).
+    """
+    fig, axes = plt.subplots(1 + len(dofs), len(results), figsize=(6.5 * len(results), 2.6 * (1 + len(dofs))),
+                             sharex=True, squeeze=False)
+    time = None
+    for col, (name, result) in enumerate(results.items()):
+        time = read_column(result.trace_path, "time_s")
+        ax = axes[:, col]
+        ax[0].plot(time, read_column(result.trace_path, f"target_perceived_{channel}"), color="0.35", lw=1.0,
+                   label="target (perceived)")
+        ax[0].plot(time, read_column(result.trace_path, f"platform_perceived_{channel}"), color="tab:blue", lw=0.9,
+                   label="platform (perceived)")
+        m = result.metrics.channels[channel]
+        text = "idle channel" if m.correlation is None else f"r = {m.correlation:.3f}, gain = {m.gain:.2f}"
+        ax[0].set_title(f"{name}: {text}", fontsize=10)
+        ax[0].set_ylabel(f"perceived {channel} [{CHANNEL_UNITS[channel[0]]}]")
+        ax[0].legend(loc="upper right", fontsize=7)
+        for row, dof in enumerate(dofs, start=1):
+            unit, factor = DOF_UNITS[dof]
+            limit = factor * TABLE_1.dof(dof).position
+            ax[row].plot(time, factor * read_column(result.trace_path, f"pos_{dof}"), color="tab:green", lw=0.9)
+            for sign in (1, -1):
+                ax[row].axhline(sign * limit, **LIMIT_STYLE, label="Table 1 limit" if sign > 0 else None)
+            ax[row].set_ylim(-1.15 * limit, 1.15 * limit)
+            ax[row].set_ylabel(f"{dof} [{unit}]")
+            ax[row].legend(loc="upper right", fontsize=7)
+        ax[-1].set_xlabel("time [s]")
+    fig.suptitle(f"{title} ({_span(time)})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def tilt_rate_figure(results: Mapping, path: Path) -> None:
+    """The larger of the measured roll and pitch rates against the tilt-rate threshold, per run."""
+    fig, axes = plt.subplots(len(results), 1, figsize=(12, 2.2 * len(results) + 0.6), sharex=True, squeeze=False)
+    time = None
+    for ax, (name, result) in zip(axes[:, 0], results.items()):
+        time = read_column(result.trace_path, "time_s")
+        rate = np.degrees(np.maximum(np.abs(read_column(result.trace_path, "vel_roll")),
+                                     np.abs(read_column(result.trace_path, "vel_pitch"))))
+        threshold = result.metrics.tilt_rate_threshold_deg_s
+        ax.plot(time, rate, color="tab:purple", lw=0.8, label="max(|roll rate|, |pitch rate|)")
+        ax.axhline(threshold, color="black", ls=":", lw=1.0, label=f"perception threshold {threshold:g} deg/s")
+        above = result.metrics.time_above_tilt_threshold_s
+        ax.set_title(f"{name}: peak {result.metrics.peak_tilt_rate_deg_s:.2f} deg/s, {above:.2f} s above", fontsize=10)
+        ax.set_ylabel("tilt rate [deg/s]")
+        ax.set_ylim(0, max(1.3 * threshold, 1.05 * float(rate.max(initial=0.0))))
+        ax.legend(loc="upper right", fontsize=7)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"Tilt rate of the platform against the rotation perception threshold ({_span(time)})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def workspace_figure(results: Mapping, path: Path) -> None:
+    """Position of all six DOFs over time as a fraction of their Table 1 ranges, per run."""
+    fig, axes = plt.subplots(len(results), 1, figsize=(12, 2.4 * len(results) + 0.6), sharex=True, squeeze=False)
+    colours = plt.get_cmap("tab10").colors
+    time = None
+    for ax, (name, result) in zip(axes[:, 0], results.items()):
+        time = read_column(result.trace_path, "time_s")
+        for i, dof in enumerate(DOF_NAMES):
+            used = read_column(result.trace_path, f"pos_{dof}") / TABLE_1.dof(dof).position
+            ax.plot(time, used, color=colours[i], lw=0.8, label=dof)
+        for sign in (1, -1):
+            ax.axhline(sign, **LIMIT_STYLE)
+        ax.set_ylim(-1.1, 1.1)
+        ax.set_title(name, fontsize=10)
+        ax.set_ylabel("position / Table 1 [-]")
+        ax.legend(loc="upper right", fontsize=7, ncol=6)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"Workspace use of the six DOFs, normalised to Table 1 (dashed: the limits; {_span(time)})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+

@@ -1,0 +1,15 @@
+"""The examples run as documented (the plugin example is tested in tests/scenarios/test_algorithms.py)."""
+
+import json
+
+from examples import scripted_run
+
+
+def test_scripted_run_builds_runs_and_reads_the_metrics_back(tmp_path, capsys):
+    metrics = scripted_run.main(str(tmp_path), duration_s=3.0)
+    assert metrics == json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["scenario"]["source"]["type"] == "slalom" and metrics["finished"]
+    assert metrics["scenario"]["algorithm"]["mpc"]["weights"]["position"][3:5] == [30.0, 48.0]
+    assert metrics["channels"]["f_y"]["correlation"] > 0.5 and metrics["total_violations"] == 0
+    out = capsys.readouterr().out
+    assert "f_y: correlation" in out and "after 1 s the eye is at y" in out
