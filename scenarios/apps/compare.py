@@ -123,7 +123,8 @@ def compare(
     scenario : str
         Library name or TOML file; default the default lap.
     algorithms : list of str
-        ``mpc`` and/or ``washout``.
+        Algorithm types (``mpc``, ``washout``, ``package.module:Class``); each run is named
+        after its settings table (``mpc``, ``washout``, the class name).
     variants : list of str
         Extra MPC runs, ``NAME:KEY=VALUE,...`` or ``NAME:FILE.toml``. None or empty adds
         the built-in ``mpc-less-tilt`` variant.
@@ -144,7 +145,7 @@ def compare(
     algorithms = algorithms or ["mpc", "washout"]
     base, where = _scenario_data(scenario, lap, lap_format)
     base = apply_overrides(base, overrides or [])
-    runs: dict[str, dict[str, Any]] = {kind: _with_algorithm(base, kind) for kind in algorithms}
+    runs: dict[str, dict[str, Any]] = {settings_key(kind): _with_algorithm(base, kind) for kind in algorithms}
     for spec in variants or (["mpc-less-tilt:" + ",".join(LESS_TILT)] if "mpc" in algorithms else []):
         name, data = _variant(spec, base)
         runs[name] = data
@@ -154,7 +155,7 @@ def compare(
     for name, data in runs.items():
         built = scenario_from_dict({**data, "name": name}, where)
         results[name] = runner(built, out_dir / name, f"running {name}")
-    _combined_recording(out_dir / "compare.rrd", results)
+    _combined_recording(out_dir / "compare.rrd", results, base.get("name", scenario))
     path = write_report(out_dir, results, scenario_name=base.get("name", scenario))
     return Comparison(results, path)
 
@@ -213,9 +214,10 @@ def compare_runs(folders: list[str | Path], out_dir: Path = Path("runs/compare")
                                  fix="compare runs of the same lap, scaling and duration")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    _combined_recording(out_dir / "compare.rrd", results)
     names = {r.metrics.scenario.get("name", "") for r in results.values()}
-    path = write_report(out_dir, results, scenario_name=names.pop() if len(names) == 1 else ", ".join(results))
+    title = names.pop() if len(names) == 1 else ", ".join(results)
+    _combined_recording(out_dir / "compare.rrd", results, title)
+    path = write_report(out_dir, results, scenario_name=title)
     return Comparison(results, path)
 
 
@@ -223,7 +225,7 @@ COMPARED_DOFS = ("x", "y", "roll", "pitch", "yaw")
 """The DOFs whose positions the combined recording shows, with their Table 1 limits."""
 
 
-def _combined_recording(path: Path, results: dict[str, RunResult]) -> None:
+def _combined_recording(path: Path, results: dict[str, RunResult], title: str) -> None:
     """One recording with every run's perceived cues and DOF positions, each run in its own fixed colour.
 
     The target is grey in every panel, each run has the colour :func:`run_colours` gives it,
@@ -235,7 +237,7 @@ def _combined_recording(path: Path, results: dict[str, RunResult]) -> None:
     views = [rrb.TimeSeriesView(origin=f"/{c}", name=f"perceived {c} [{units[c]}]") for c in CHANNELS]
     views += [rrb.TimeSeriesView(origin=f"/{d}", name=f"{d} [{dof_units[d]}]") for d in COMPARED_DOFS]
     rec.save(str(path), default_blueprint=rrb.Blueprint(rrb.Grid(*views)))
-    rec.send_recording_name(f"compare: {', '.join(results)}")
+    rec.send_recording_name(f"compare on {title}: {', '.join(results)}")
     colours = run_colours(results)
     for c in CHANNELS:
         rec.log(f"/{c}/target", rr.SeriesLines(names="target (perceived)", colors=[TARGET_COLOUR]), static=True)

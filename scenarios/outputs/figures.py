@@ -34,6 +34,16 @@ def _span(time: np.ndarray) -> str:
     return f"whole run, {time[0]:.0f}-{time[-1]:.0f} s" if len(time) else "empty run"
 
 
+def _finish(fig: plt.Figure, bottom: np.ndarray, title: str, path: Path) -> None:
+    """Time label under the bottom row, the title, save and close."""
+    for ax in bottom:
+        ax.set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
 def channel_figure(results: Mapping, path: Path, channel: str, dofs: tuple[str, ...], title: str) -> None:
     """Perceived ``channel`` (target vs platform) and the DOF positions that render it, one column per run.
 
@@ -74,11 +84,7 @@ def channel_figure(results: Mapping, path: Path, channel: str, dofs: tuple[str, 
             ax[row].set_ylim(-1.15 * limit, 1.15 * limit)
             ax[row].set_ylabel(f"{dof} [{unit}]")
             ax[row].legend(loc="upper right", fontsize=7)
-        ax[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{title} ({_span(time)})")
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    _finish(fig, axes[-1], f"{title} ({_span(time)})", path)
 
 
 def tilt_rate_figure(results: Mapping, path: Path) -> None:
@@ -97,11 +103,7 @@ def tilt_rate_figure(results: Mapping, path: Path) -> None:
         ax.set_ylabel("tilt rate [deg/s]")
         ax.set_ylim(0, max(1.3 * threshold, 1.05 * float(rate.max(initial=0.0))))
         ax.legend(loc="upper right", fontsize=7)
-    axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle(f"Tilt rate of the platform against the rotation perception threshold ({_span(time)})")
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    _finish(fig, axes[-1], f"Tilt rate of the platform against the rotation perception threshold ({_span(time)})", path)
 
 
 def workspace_figure(results: Mapping, path: Path) -> None:
@@ -120,9 +122,5 @@ def workspace_figure(results: Mapping, path: Path) -> None:
         ax.set_title(name, fontsize=10)
         ax.set_ylabel("position / Table 1 [-]")
         ax.legend(loc="upper right", fontsize=7, ncol=6)
-    axes[-1, 0].set_xlabel("time [s]")
-    fig.suptitle(f"Workspace use of the six DOFs, normalised to Table 1 (dashed: the limits; {_span(time)})")
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    _finish(fig, axes[-1], f"Workspace use of the six DOFs, normalised to Table 1 (dashed: the limits; {_span(time)})", path)
 
