@@ -27,7 +27,8 @@ def scenario(duration_s: float = 20.0) -> Scenario:
     calm = dataclasses.replace(weights, position=(*weights.position[:3], 2 * weights.position[3],
                                                   2 * weights.position[4], weights.position[5]))
     mpc = AlgorithmSpec.of("mpc", MpcConfig(weights=calm))
-    return Scenario("scripted-slalom", "slalom, calmer MPC", Slalom(), algorithm=mpc, duration_s=duration_s, record=False)
+    return Scenario("scripted-slalom", "slalom, calmer MPC", Slalom(), algorithm=mpc, duration_s=duration_s,
+                    record=False)
 
 
 def main(out_dir: str = "runs/scripted-slalom", duration_s: float = 20.0) -> dict:

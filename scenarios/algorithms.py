@@ -97,7 +97,8 @@ def resolve(kind: str) -> type:
             close = difflib.get_close_matches(kind, list(known), n=2)
             hint = f"did you mean {' or '.join(close)}? " if close else ""
             names = ", ".join(sorted(known)) or "none (reinstall cuebench, pip install -e ., to register them)"
-            raise InputError(f"unknown algorithm.type '{kind}'", fix=f"{hint}registered: {names}; or 'package.module:Class'")
+            raise InputError(f"unknown algorithm.type '{kind}'",
+                             fix=f"{hint}registered: {names}; or 'package.module:Class'")
         cls = known[kind].load()
     check_class(cls, kind)
     return cls
@@ -154,7 +155,8 @@ class AlgorithmSpec:
         if missing:
             raise InputError(f"algorithm '{self.kind}' built an object without {', '.join(missing)}", fix=FIX)
         if abs(algorithm.control_period_s - period_s) > 1e-12:
-            raise InputError(f"algorithm '{self.kind}' runs at {algorithm.control_period_s} s, the plant at {period_s} s")
+            raise InputError(f"algorithm '{self.kind}' runs at {algorithm.control_period_s} s, "
+                             f"the plant at {period_s} s")
         return algorithm
 
     def summary(self) -> dict[str, Any]:

@@ -57,11 +57,13 @@ def summary_table(results: dict[str, RunResult]) -> Table:
                       *[" / ".join(_number(v, ".2f") for v in cell) for cell in cells])
     for channel in first.channels:
         unit = "m/s²" if channel.startswith("f") else "rad/s"
-        table.add_row(escape(f"{channel} RMSE [{unit}]"), *[f"{r.metrics.channels[channel].rmse:.3f}" for r in results.values()])
+        table.add_row(escape(f"{channel} RMSE [{unit}]"),
+                      *[f"{r.metrics.channels[channel].rmse:.3f}" for r in results.values()])
     for dof in first.dofs:
         table.add_row(escape(f"{dof} peak use of Table 1 [%]"),
                       *[f"{r.metrics.dofs[dof].position.peak_fraction:.0%}" for r in results.values()])
-    table.add_row(escape("workspace violations (plant) [events]"), *[str(r.metrics.total_violations) for r in results.values()])
+    table.add_row(escape("workspace violations (plant) [events]"),
+                  *[str(r.metrics.total_violations) for r in results.values()])
     table.add_row(escape("envelope interventions [events]"),
                   *[str(sum(d.envelope_interventions for d in r.metrics.dofs.values())) for r in results.values()])
     table.add_row(escape("peak tilt rate [deg/s]"), *[f"{r.metrics.peak_tilt_rate_deg_s:.2f}" for r in results.values()])
@@ -120,7 +122,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     folders = [Path(item) for item in args.scenario if Path(item).is_dir()]
     if folders:
         if len(folders) != len(args.scenario) or len(folders) < 2:
-            raise InputError("compare takes one scenario, or two or more run folders", fix="cuebench compare runs/a runs/b")
+            raise InputError("compare takes one scenario, or two or more run folders",
+                             fix="cuebench compare runs/a runs/b")
         if args.algorithms or args.variant or args.set or args.lap:
             raise InputError("--algorithms, --variant, --set and --lap choose what to run; run folders are already run")
         report = compare_runs(folders, output_folder(Path("runs") / "compare", args.out, args.force))
@@ -160,7 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
     parser = argparse.ArgumentParser(
         prog="cuebench", description="Virtual motion-platform testbench for motion cueing.",
-        epilog="Lap files: the generic CSV (time_s, a_x, a_y, a_z, w_x, w_y, w_z [, roll, pitch]), the presets forza, tum, "
+        epilog="Lap files: the generic CSV (time_s, a_x, a_y, a_z, w_x, w_y, w_z [, roll, pitch]), the presets "
+               "forza, tum, "
                "iac, or any CSV through a column map (a TOML file naming each channel's column, unit and sign; "
                "source.column_map in a scenario, see scenarios/sources/formats.py).")
     parser.add_argument("--debug", action="store_true", help="show Python tracebacks")
@@ -193,7 +197,8 @@ def build_parser() -> argparse.ArgumentParser:
     lst = sub.add_parser("list", help="list the shipped scenarios")
     lst.set_defaults(handler=_cmd_list)
 
-    cmp_ = sub.add_parser("compare", help="run algorithms or tunings side by side (or read finished runs) and write a report")
+    cmp_ = sub.add_parser("compare",
+                          help="run algorithms or tunings side by side (or read finished runs) and write a report")
     scenario_args(cmp_, runs=True)
     cmp_.add_argument("--algorithms", help="comma-separated algorithm types: mpc, washout, package.module:Class "
                       "(default mpc,washout)")

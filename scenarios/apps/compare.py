@@ -243,7 +243,8 @@ def _combined_recording(path: Path, results: dict[str, RunResult], title: str) -
         rec.log(f"/{c}/target", rr.SeriesLines(names="target (perceived)", colors=[TARGET_COLOUR]), static=True)
     for d in COMPARED_DOFS:
         for side in ("limit_low", "limit_high"):
-            rec.log(f"/{d}/{side}", rr.SeriesLines(names="Table 1 limit", colors=[LIMIT_RGB], widths=[0.75]), static=True)
+            style = rr.SeriesLines(names="Table 1 limit", colors=[LIMIT_RGB], widths=[0.75])
+            rec.log(f"/{d}/{side}", style, static=True)
     for name in results:
         for entity in (*CHANNELS, *COMPARED_DOFS):
             rec.log(f"/{entity}/{name}", rr.SeriesLines(names=name, colors=[colours[name]]), static=True)

@@ -130,7 +130,8 @@ def config_keys(obj: Any, prefix: str, default: Any = None) -> list[Key]:
 def scenario_keys(scenario: Scenario) -> list[Key]:
     """Every key of a resolved scenario, under the names a scenario file and ``--set`` use."""
     docs = field_docs(Scenario)
-    source_type = next((k for k, v in SOURCES.items() if isinstance(scenario.source, v)), type(scenario.source).__name__)
+    source_type = next((k for k, v in SOURCES.items() if isinstance(scenario.source, v)),
+                       type(scenario.source).__name__)
     spec = scenario.algorithm
     keys = [
         Key("name", _text(scenario.name), "(file name)", "-", "-", docs["name"].split(". ")[0]),

@@ -122,5 +122,6 @@ def workspace_figure(results: Mapping, path: Path) -> None:
         ax.set_title(name, fontsize=10)
         ax.set_ylabel("position / Table 1 [-]")
         ax.legend(loc="upper right", fontsize=7, ncol=6)
-    _finish(fig, axes[-1], f"Workspace use of the six DOFs, normalised to Table 1 (dashed: the limits; {_span(time)})", path)
+    title = f"Workspace use of the six DOFs, normalised to Table 1 (dashed: the limits; {_span(time)})"
+    _finish(fig, axes[-1], title, path)
 

@@ -79,11 +79,13 @@ def blueprint() -> rrb.Blueprint:
         rrb.TimeSeriesView(origin="/dof/pitch", name="pitch [deg]"),
         name="Fig. 5",
     )
-    cues = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/cues/{c}", name=f"perceived {c} [{'m/s^2' if c[0] == 'f' else 'rad/s'}]")
-                      for c in CHANNELS], name="cues")
+    unit = {c: "m/s^2" if c[0] == "f" else "rad/s" for c in CHANNELS}
+    cues = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/cues/{c}", name=f"perceived {c} [{unit[c]}]") for c in CHANNELS],
+                    name="cues")
     dofs = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/dof/{d}", name=f"{d} [{'deg' if d in _ANGULAR else 'm'}]")
                       for d in DOF_NAMES], name="workspace")
-    actuators = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/actuators/{a}", name=f"{a} [{'deg' if a == 'yaw_actuator' else 'm'}]")
+    stroke_unit = {a: "deg" if a == "yaw_actuator" else "m" for a in ACTUATORS}
+    actuators = rrb.Grid(*[rrb.TimeSeriesView(origin=f"/actuators/{a}", name=f"{a} [{stroke_unit[a]}]")
                            for a in ACTUATORS], name="actuators")
     solver = rrb.Vertical(rrb.TimeSeriesView(origin="/solver/time_ms", name="solve time [ms]"),
                           rrb.TimeSeriesView(origin="/solver/status", name="solver status [0 ok, 1 fallback, 2 hold]"),
@@ -139,19 +141,22 @@ class RunRecording:
     def _log_static(self, model: mujoco.MjModel) -> None:
         rec = self._rec
         for c in CHANNELS:
-            rec.log(f"/cues/{c}/target", rr.SeriesLines(names="target (perceived)", colors=[TARGET_COLOUR]), static=True)
-            rec.log(f"/cues/{c}/platform", rr.SeriesLines(names="platform (perceived)", colors=[ALGORITHM_COLOURS["mpc"]]), static=True)
+            target = rr.SeriesLines(names="target (perceived)", colors=[TARGET_COLOUR])
+            rec.log(f"/cues/{c}/target", target, static=True)
+            platform = rr.SeriesLines(names="platform (perceived)", colors=[ALGORITHM_COLOURS["mpc"]])
+            rec.log(f"/cues/{c}/platform", platform, static=True)
         for d in DOF_NAMES:
             unit = "deg" if d in _ANGULAR else "m"
             rec.log(f"/dof/{d}/position", rr.SeriesLines(names=f"measured [{unit}]"), static=True)
             rec.log(f"/dof/{d}/command", rr.SeriesLines(names=f"setpoint [{unit}]"), static=True)
             for side in ("limit_low", "limit_high"):
-                rec.log(f"/dof/{d}/{side}", rr.SeriesLines(names="Table 1 limit", colors=[LIMIT_RGB], widths=[0.75]), static=True)
+                limit = rr.SeriesLines(names="Table 1 limit", colors=[LIMIT_RGB], widths=[0.75])
+                rec.log(f"/dof/{d}/{side}", limit, static=True)
         for a in ACTUATORS:
             rec.log(f"/actuators/{a}/position", rr.SeriesLines(names="position"), static=True)
             for side in ("stroke_low", "stroke_high"):
-                rec.log(f"/actuators/{a}/{side}", rr.SeriesLines(names="stroke limit", colors=[LIMIT_RGB], widths=[0.75]),
-                        static=True)
+                stroke = rr.SeriesLines(names="stroke limit", colors=[LIMIT_RGB], widths=[0.75])
+                rec.log(f"/actuators/{a}/{side}", stroke, static=True)
         rec.log("/solver/time_ms", rr.SeriesLines(names="solve time [ms]"), static=True)
         rec.log("/solver/status", rr.SeriesPoints(names="status (0 ok, 1 fallback, 2 hold)"), static=True)
         rec.log("/rig", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)

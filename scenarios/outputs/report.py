@@ -56,7 +56,8 @@ def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float | 
         rows.append((f"{d} envelope clamps [-]", [float(m.dofs[d].envelope_interventions) for m in ms.values()]))
     rows.append(("peak tilt rate [deg/s]", [m.peak_tilt_rate_deg_s for m in ms.values()]))
     threshold = next(iter(ms.values())).tilt_rate_threshold_deg_s
-    rows.append((f"time above the {threshold:g} deg/s tilt-rate threshold [s]", [m.time_above_tilt_threshold_s for m in ms.values()]))
+    rows.append((f"time above the {threshold:g} deg/s tilt-rate threshold [s]",
+                 [m.time_above_tilt_threshold_s for m in ms.values()]))
     rows.append(("solve time median [ms]", [1e3 * m.solver.median_s for m in ms.values()]))
     rows.append(("solve time p99 [ms]", [1e3 * m.solver.p99_s for m in ms.values()]))
     rows.append(("solve time max [ms]", [1e3 * m.solver.max_s for m in ms.values()]))
@@ -142,7 +143,8 @@ def write_report(out_dir: Path, results: dict[str, RunResult], scenario_name: st
     out_dir = Path(out_dir)
     channel_figure(results, out_dir / "fig5_tracking.png", "f_x", ("x", "pitch"),
                    "Fig. 5: perceived longitudinal tracking, surge and pitch (tilt)")
-    channel_figure(results, out_dir / "lateral.png", "f_y", ("y", "roll"), "Perceived lateral tracking, sway and roll (tilt)")
+    channel_figure(results, out_dir / "lateral.png", "f_y", ("y", "roll"),
+                   "Perceived lateral tracking, sway and roll (tilt)")
     channel_figure(results, out_dir / "yaw.png", "w_z", ("yaw",), "Perceived yaw rate and yaw")
     tilt_rate_figure(results, out_dir / "tilt_rate.png")
     workspace_figure(results, out_dir / "workspace.png")

@@ -27,9 +27,9 @@ def test_example_plugin_runs_through_the_command_line(tmp_path, monkeypatch):
     metrics = json.loads((out / "metrics.json").read_text())
     algorithm = metrics["scenario"]["algorithm"]
     assert algorithm["class"] == "examples.my_algorithm:FirstOrderWashout"
-    assert algorithm["FirstOrderWashout"] == {"high_pass_s": 1.0, "return_s": 2.0, "gain": 0.3}
+    assert algorithm["FirstOrderWashout"] == {"high_pass_s": 1.0, "return_s": 3.0, "gain": 0.15}
     assert metrics["finished"] and metrics["total_violations"] == 0
-    assert max(metrics["dofs"]["x"]["position"]["peak_fraction"], metrics["dofs"]["y"]["position"]["peak_fraction"]) > 0.01
+    assert max(metrics["dofs"][d]["position"]["peak_fraction"] for d in ("x", "y")) > 0.01
 
 
 def test_plugin_settings_are_typed(monkeypatch):

@@ -86,7 +86,8 @@ def washout_tunings(draw) -> AlgorithmSpec:
         return RotationalChannel(draw(st.floats(0.3, 3.0)), 1.0, draw(st.floats(0.2, 1.0)))
 
     channels = {"surge": translational(), "sway": translational(), "heave": translational(), "tilt_pitch": tilt(), "tilt_roll": tilt()}
-    return AlgorithmSpec.of("washout", WashoutConfig(**channels, roll=rotational(), pitch=rotational(), yaw=rotational()))
+    config = WashoutConfig(**channels, roll=rotational(), pitch=rotational(), yaw=rotational())
+    return AlgorithmSpec.of("washout", config)
 
 
 def envelopes() -> st.SearchStrategy[EnvelopeConfig]:
@@ -181,7 +182,9 @@ def test_the_default_mpc_and_washout_survive_the_largest_stimulus(tmp_path):
 def test_tighter_envelope_fractions_are_obeyed_by_the_plant(tmp_path):
     source = RandomMotion(seed=3, force_amplitude=20.0, angular_amplitude=2.0, jumps=2, duration_s=DURATION_S)
     envelope = EnvelopeConfig(position_fraction=0.5, velocity_fraction=0.5, acceleration_fraction=0.5)
-    result = run_scenario(Scenario("tight", "", source, CueScaling(gain=(1.0,) * 6, limit=None), AlgorithmSpec.of("mpc", replace(MpcConfig(), limit_margin=1.0)), envelope=envelope, record=False), tmp_path)
+    mpc = AlgorithmSpec.of("mpc", replace(MpcConfig(), limit_margin=1.0))
+    scaling = CueScaling(gain=(1.0,) * 6, limit=None)
+    result = run_scenario(Scenario("tight", "", source, scaling, mpc, envelope=envelope, record=False), tmp_path)
     assert_inside_table_1(result, envelope)
     for d, use in result.metrics.dofs.items():
         assert use.velocity.peak_fraction <= 0.5 * 1.1, d  # servo overshoot on top of the half limit

@@ -55,7 +55,8 @@ class _Mpc:
     composed: bool
 
     def build(self, workspace, period_s):
-        return MpcCueing(self.spec.config, workspace, BACKENDS[resolve_backend(self.spec.config.backend)](), composed=self.composed)
+        solver = BACKENDS[resolve_backend(self.spec.config.backend)]()
+        return MpcCueing(self.spec.config, workspace, solver, composed=self.composed)
 
 
 def test_the_composed_step_gives_the_plain_closed_loop_trace(tmp_path):

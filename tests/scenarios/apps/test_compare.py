@@ -34,8 +34,8 @@ def test_report_has_a_finite_number_for_every_metric_and_the_figures(comparison)
         assert len(values) == 3 and all(v is None or math.isfinite(v) for v in values), label
     text = comparison.path.read_text()
     assert "| metric | mpc | washout | mpc-less-tilt |" in text
-    for figure in ("fig5_tracking.png", "lateral.png", "yaw.png", "tilt_rate.png", "workspace.png", "fig6_frequency.png",
-                   "fig7_tunings.png"):
+    figures = ("fig5_tracking.png", "lateral.png", "yaw.png", "tilt_rate.png", "workspace.png", "fig6_frequency.png")
+    for figure in (*figures, "fig7_tunings.png"):
         assert f"]({figure})" in text
         image = Image.open(comparison.path.parent / figure)
         assert image.width > 400 and image.height > 200
