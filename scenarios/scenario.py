@@ -122,7 +122,8 @@ def scenario_from_dict(data: dict[str, Any], where: str = "scenario") -> Scenari
         raise InputError(f"algorithm.reference_point must be 'eye' or 'pivot', got {reference_point!r}")
     spec = algorithm_spec(kind, algorithm_table.pop(settings_key(kind), {}) if isinstance(kind, str) else {})
     if algorithm_table:
-        raise InputError(f"unknown keys in [algorithm]: {sorted(algorithm_table)}",
+        moved = " (the MPC's backend is now algorithm.mpc.backend)" if "backend" in algorithm_table else ""
+        raise InputError(f"unknown keys in [algorithm]: {sorted(algorithm_table)}{moved}",
                          fix=f"[algorithm] takes type, reference_point and the table [algorithm.{settings_key(kind)}]")
     output = dict(data.get("output", {}))
     record = output.pop("record", True)

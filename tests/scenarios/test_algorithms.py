@@ -91,3 +91,9 @@ def test_built_object_without_properties_is_refused(tmp_path, monkeypatch):
 def test_bad_algorithm_type(kind, match):
     with pytest.raises(InputError, match=match):
         load_scenario("lap", [f"algorithm.type='{kind}'"])
+
+
+def test_unknown_algorithm_keys_are_refused_and_the_moved_backend_is_pointed_at():
+    with pytest.raises(InputError, match=r"unknown keys in \[algorithm\]: \['backend'\].*algorithm.mpc.backend"):
+        load_scenario("lap", ["algorithm.backend='piqp'"])
+    assert load_scenario("lap", ["algorithm.mpc.backend='piqp'"]).algorithm.config.backend == "piqp"
