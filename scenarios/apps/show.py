@@ -3,13 +3,15 @@
 Nothing here is a hand-written table: the keys are the fields of the typed configuration
 dataclasses, and the unit, the allowed range and the meaning come from each field's entry
 in its class's numpydoc ``Parameters`` section (the ``[unit]`` in brackets; a range stated
-as ``in [a, b]``, ``> 0``, ``must ...``; the options of a ``Literal`` type). A range the
-docstring does not state is shown as ``-``; the class's own checks still apply.
+as ``in [a, b]``, ``> 0``, ``must ...``; the options of a ``Literal`` type), else from the
+message of the class's own check (``"MpcConfig.limit_margin must be in (0, 1]"`` in its
+``__post_init__``). A range stated in neither is shown as ``-``; the checks still apply.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import re
 import typing
 from dataclasses import dataclass
@@ -86,7 +88,17 @@ def _text(value: Any) -> str:
     return str(value)
 
 
-def _allowed(hint: Any, doc: str) -> str:
+def checked_ranges(cls: type) -> dict[str, str]:
+    """Field name -> range, from the literal ``"Class.field must be ..."`` messages of the class's checks."""
+    try:
+        source = inspect.getsource(cls)
+    except (OSError, TypeError):
+        return {}
+    pattern = re.compile(rf"[\"']{cls.__name__}\.(\w+) must be ([^\"'(]*(?:\([^\"')]*[\])][^\"'(]*)?)")
+    return {name: text.strip().rstrip(",") for name, text in pattern.findall(source) if text.strip()}
+
+
+def _allowed(hint: Any, doc: str, checked: str | None = None) -> str:
     if typing.get_origin(hint) is typing.Literal:
         return " | ".join(_text(a) for a in typing.get_args(hint))
     if hint is bool:
@@ -95,7 +107,7 @@ def _allowed(hint: Any, doc: str) -> str:
         match = pattern.search(doc)
         if match:
             return match.group(1)
-    return "-"
+    return checked or "-"
 
 
 def _default(f: dataclasses.Field) -> Any:
@@ -109,7 +121,7 @@ def _default(f: dataclasses.Field) -> Any:
 def config_keys(obj: Any, prefix: str, default: Any = None) -> list[Key]:
     """The leaf keys of a configuration dataclass instance, nested tables flattened with dots."""
     cls = type(obj)
-    docs, hints = field_docs(cls), typing.get_type_hints(cls)
+    docs, hints, checked = field_docs(cls), typing.get_type_hints(cls), checked_ranges(cls)
     keys: list[Key] = []
     for f in dataclasses.fields(obj):
         if not f.init or f.name.startswith("_"):
@@ -123,7 +135,8 @@ def config_keys(obj: Any, prefix: str, default: Any = None) -> list[Key]:
         doc = docs.get(f.name, "")
         unit = _UNIT.search(doc)
         keys.append(Key(key, _text(value), "(required)" if fallback is dataclasses.MISSING else _text(fallback),
-                        unit.group(1) if unit else "-", _allowed(hints.get(f.name), doc), doc.split(". ")[0].strip()))
+                        unit.group(1) if unit else "-", _allowed(hints.get(f.name), doc, checked.get(f.name)),
+                        doc.split(". ")[0].strip()))
     return keys
 
 

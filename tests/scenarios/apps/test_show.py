@@ -15,6 +15,7 @@ def test_show_lists_every_key_with_its_unit_and_range(capsys):
     assert keys["algorithm.mpc.weights.position"].unit == "m^-2"
     assert keys["plant.control_period_s"].unit == "s" and "integer multiple" in keys["plant.control_period_s"].allowed
     assert keys["algorithm.mpc.backend"].allowed == '"auto" | "piqp" | "daqp"'
+    assert keys["algorithm.mpc.limit_margin"].allowed == "in (0, 1]"  # from MpcConfig's own check
     assert keys["envelope.hold_fault_s"].default == "0.5" and keys["source.type"].value == '"lap"'
 
 
