@@ -63,7 +63,7 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     return out
 
 
-def _convert(hint: Any, value: Any, where: str) -> Any:
+def _convert(hint: Any, value: Any, where: str, base: Any = None) -> Any:
     origin = typing.get_origin(hint)
     args = typing.get_args(hint)
     if origin in (typing.Union, types.UnionType):
@@ -72,7 +72,8 @@ def _convert(hint: Any, value: Any, where: str) -> Any:
         errors = []
         for option in (a for a in args if a is not type(None)):
             try:
-                return _convert(option, value, where)
+                nested = base if dataclasses.is_dataclass(option) and isinstance(base, option) else None
+                return _convert(option, value, where, nested)
             except (InputError, TypeError, ValueError) as exc:
                 errors.append(str(exc))
         raise InputError(f"{where}: {value!r} fits none of the allowed types", fix="; ".join(errors))
@@ -88,7 +89,7 @@ def _convert(hint: Any, value: Any, where: str) -> Any:
     if dataclasses.is_dataclass(hint):
         if not isinstance(value, dict):
             raise InputError(f"{where}: expected a table, got {value!r}")
-        return from_dict(hint, value, where)
+        return from_dict(hint, value, where, base)
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise InputError(f"{where}: expected a number, got {value!r}")
@@ -108,11 +109,13 @@ def _convert(hint: Any, value: Any, where: str) -> Any:
     return value
 
 
-def from_dict(cls: type, data: dict[str, Any], where: str = "") -> Any:
+def from_dict(cls: type, data: dict[str, Any], where: str = "", base: Any = None) -> Any:
     """Build the dataclass ``cls`` from a dict (nested tables -> nested dataclasses).
 
     Unknown keys are an error that suggests the closest field names; values are checked
-    against the type hints; the dataclass's own ``__post_init__`` checks apply.
+    against the type hints; the dataclass's own ``__post_init__`` checks apply. A nested
+    table that gives only some fields keeps the others from the default it replaces (the
+    parent's default instance, e.g. a tuned channel), not from the nested class's defaults.
 
     Parameters
     ----------
@@ -122,6 +125,8 @@ def from_dict(cls: type, data: dict[str, Any], where: str = "") -> Any:
         Its fields.
     where : str
         Location for messages (e.g. ``algorithm.mpc``).
+    base : object, optional
+        An instance of ``cls`` whose values stand for the fields ``data`` does not give.
 
     Returns
     -------
@@ -129,21 +134,30 @@ def from_dict(cls: type, data: dict[str, Any], where: str = "") -> Any:
         The instance.
     """
     hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls) if f.init and not f.name.startswith("_")]
-    kwargs = {}
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init and not f.name.startswith("_")}
+    names = list(fields)
+    kwargs = {name: getattr(base, name) for name in names} if base is not None else {}
     for key, value in data.items():
         path = f"{where}.{key}" if where else key
         if key not in names:
             close = difflib.get_close_matches(key, names, n=2)
             fix = f"did you mean {' or '.join(close)}?" if close else f"known keys: {', '.join(names)}"
             raise InputError(f"unknown key '{path}'", fix=fix)
-        kwargs[key] = _convert(hints[key], value, path)
+        default = getattr(base, key) if base is not None else _nested_default(fields[key])
+        kwargs[key] = _convert(hints[key], value, path, default if dataclasses.is_dataclass(default) else None)
     try:
         return cls(**kwargs)
     except InputError:
         raise
     except (TypeError, ValueError) as exc:
         raise InputError(f"{where or cls.__name__}: {exc}") from None
+
+
+def _nested_default(f: dataclasses.Field) -> Any:
+    """The default of a field when it is a dataclass instance made by its factory, else None."""
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return f.default if dataclasses.is_dataclass(f.default) else None
 
 
 def to_dict(obj: Any) -> Any:

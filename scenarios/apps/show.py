@@ -84,7 +84,7 @@ def _text(value: Any) -> str:
     if isinstance(value, (tuple, list)):
         return "[" + ", ".join(_text(v) for v in value) + "]"
     if isinstance(value, float):
-        return f"{value:g}"
+        return repr(value)  # the shortest text that reads back as the same number
     return str(value)
 
 

@@ -62,3 +62,13 @@ def test_bad_scenarios_are_explained():
         scenario_from_dict({"source": {"type": "lap"}, "algorithim": {}})
     with pytest.raises(InputError, match="reference_point"):
         scenario_from_dict({"source": {"type": "lap"}, "algorithm": {"reference_point": "nose"}})
+
+
+def test_a_partial_nested_table_keeps_the_rest_of_the_default_it_replaces():
+    from cueing.washout import WashoutConfig
+
+    tuned = WashoutConfig().tilt_roll  # the shipped tilt_roll channel: 14 deg, not the class's 11 deg
+    washout = load_scenario("lap-washout", ["algorithm.washout.tilt_roll.natural_frequency_rad_s=2.0"]).algorithm.config
+    assert washout.tilt_roll.natural_frequency_rad_s == 2.0
+    assert washout.tilt_roll.angle_limit_deg == tuned.angle_limit_deg == 14.0
+    assert washout.surge == WashoutConfig().surge

@@ -20,9 +20,10 @@ def test_show_lists_every_key_with_its_unit_and_range(capsys):
 
 
 def test_every_key_shown_is_a_key_set_accepts():
-    for scenario in ("lap", "lap-washout", "slalom"):
-        for key in scenario_keys(load_scenario(scenario)):
-            if key.value == "(none)" or key.key in ("name", "description", "source.type", "algorithm.type"):
+    for scenario, prefix in (("lap", ""), ("lap-washout", "algorithm."), ("slalom", "source.")):
+        base = load_scenario(scenario)
+        for key in scenario_keys(base):
+            skip = key.value == "(none)" or key.key in ("name", "description", "source.type", "algorithm.type")
+            if skip or not key.key.startswith(prefix):
                 continue
-            again = load_scenario(scenario, [f"{key.key}={key.value}"])
-            assert {k.key: k.value for k in scenario_keys(again)}[key.key] == key.value, key.key
+            assert load_scenario(scenario, [f"{key.key}={key.value}"]) == base, key.key
