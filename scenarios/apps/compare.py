@@ -176,6 +176,13 @@ def load_run(folder: str | Path) -> RunResult:
     return RunResult(folder, metrics, wall, metrics.duration_s, metrics.notes, data.get("phase_time_s", {}))
 
 
+def _source_label(source: dict[str, Any]) -> str:
+    """What a run replayed, from its scenario summary: the lap file's name, or the manoeuvre."""
+    if source.get("type") == "lap":
+        return Path(source["path"]).stem if source.get("path") else "the default lap"
+    return str(source.get("type", "runs"))
+
+
 def compare_runs(folders: list[str | Path], out_dir: Path = Path("runs/compare")) -> Comparison:
     """The comparison report of finished runs, without running anything.
 
@@ -215,7 +222,7 @@ def compare_runs(folders: list[str | Path], out_dir: Path = Path("runs/compare")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     names = {r.metrics.scenario.get("name", "") for r in results.values()}
-    title = names.pop() if len(names) == 1 else ", ".join(results)
+    title = names.pop() if len(names) == 1 else _source_label(first.metrics.scenario.get("source", {}))
     _combined_recording(out_dir / "compare.rrd", results, title)
     path = write_report(out_dir, results, scenario_name=title)
     return Comparison(results, path)
