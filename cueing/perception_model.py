@@ -18,16 +18,24 @@ angles ``R^T v ~= v - theta x v``, so::
 
 and the otoliths perceive this ``f``: the low-frequency part of a sustained acceleration
 can be rendered by tilt, and the optimiser finds it on its own.
+
+**Yaw.** The translational carriages move in the ground frame, below the yaw: with the cockpit
+yawed by ``psi`` the driver feels ``f_xy = R(psi)^T a_xy`` plus the tilt terms (roll and pitch
+are about the yawed axes, Z-Y'-X''), so at 25 deg 42 % of a lateral carriage acceleration appears
+in f_x. :func:`build_perception_model` takes the yaw ``psi_0`` to linearise about (0: the paper's
+model); the MPC re-linearises about the measured yaw (see :class:`cueing.mpc.config.MpcConfig`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 
-from cueing.vestibular import CHANNELS, GRAVITY, VestibularParameters, sample_left_limit, vestibular_system
+from cueing.vestibular import CHANNELS, VestibularParameters, sample_left_limit, vestibular_system
+from platform_model.constants import GRAVITY
 
 INPUTS: tuple[str, ...] = ("a_x", "a_y", "a_z", "w_x", "w_y", "w_z")
 """Model inputs: platform accelerations [m/s^2] and Euler rates [rad/s]."""
@@ -46,13 +54,16 @@ VELOCITIES = slice(9, 12)
 ANGLES = slice(12, 15)
 
 
-def kinematics_system(gravity: float = GRAVITY) -> ct.StateSpace:
+def kinematics_system(gravity: float = GRAVITY, yaw_rad: float = 0.0) -> ct.StateSpace:
     """Platform kinematics: integrators and the linearised specific force at the head.
 
     Parameters
     ----------
     gravity : float
         Gravitational acceleration [m/s^2].
+    yaw_rad : float
+        Yaw of the cockpit over the ground-frame carriages the specific force is linearised
+        about [rad] (see the module docstring).
 
     Returns
     -------
@@ -70,6 +81,8 @@ def kinematics_system(gravity: float = GRAVITY) -> ct.StateSpace:
     c_stim[0, 7] = -gravity  # f_x = a_x - g pitch
     c_stim[1, 6] = gravity  # f_y = a_y + g roll
     d_stim = np.eye(6)  # f = a + ..., w = Euler rates (small angles)
+    cos, sin = math.cos(yaw_rad), math.sin(yaw_rad)
+    d_stim[0:2, 0:2] = [[cos, sin], [-sin, cos]]  # f_xy = R(psi)^T a_xy: ground-frame carriages, yawed cockpit
     c = np.vstack([c_stim, np.eye(n)])
     d = np.vstack([d_stim, np.zeros((n, 6))])
     return ct.ss(
@@ -90,7 +103,7 @@ class PerceptionModel:
     a, b, c, d : numpy.ndarray
         Discrete matrices (ZOH; ``D`` acts on the previous input, see
         :mod:`cueing.vestibular`).
-    period_s : float
+    control_period_s : float
         Sampling period [s].
     state_labels : tuple of str
         Name of each state.
@@ -106,7 +119,7 @@ class PerceptionModel:
     b: np.ndarray
     c: np.ndarray
     d: np.ndarray
-    period_s: float
+    control_period_s: float
     state_labels: tuple[str, ...]
     kinematic_index: np.ndarray
     perception_index: np.ndarray
@@ -119,7 +132,10 @@ class PerceptionModel:
 
 
 def build_perception_model(
-    params: VestibularParameters = VestibularParameters(), period_s: float = 0.01, gravity: float = GRAVITY
+    params: VestibularParameters = VestibularParameters(),
+    control_period_s: float = 0.01,
+    gravity: float = GRAVITY,
+    yaw_rad: float = 0.0,
 ) -> PerceptionModel:
     """Build the complete platform-perception model with python-control and sample it.
 
@@ -127,17 +143,19 @@ def build_perception_model(
     ----------
     params : VestibularParameters
         Otolith and canal parameters.
-    period_s : float
+    control_period_s : float
         Control period [s].
     gravity : float
         Gravitational acceleration in the tilt term [m/s^2].
+    yaw_rad : float
+        Cockpit yaw the specific force is linearised about [rad] (0: the paper's model).
 
     Returns
     -------
     PerceptionModel
         The sampled model with its state bookkeeping.
     """
-    kin = kinematics_system(gravity)
+    kin = kinematics_system(gravity, yaw_rad)
     vest = vestibular_system(params)
     vest.name = "vestibular"
     continuous = ct.interconnect(
@@ -152,5 +170,5 @@ def build_perception_model(
     labels = tuple(continuous.state_labels)
     kinematic = np.array([labels.index(f"kinematics_{s}") for s in KINEMATIC_STATES])
     perception = np.array([i for i in range(len(labels)) if i not in set(kinematic)])
-    a, b, c, d = sample_left_limit(continuous, period_s)
-    return PerceptionModel(a, b, c, d, period_s, labels, kinematic, perception, continuous)
+    a, b, c, d = sample_left_limit(continuous, control_period_s)
+    return PerceptionModel(a, b, c, d, control_period_s, labels, kinematic, perception, continuous)

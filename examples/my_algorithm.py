@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cueing.interface import AlgorithmContext, CueCommand, CueReference, PlatformFeedback
-from cueing.vestibular import GRAVITY, REST_STIMULUS, TILT_RATE_THRESHOLD_DEG_S
+from cueing.vestibular import REST_STIMULUS, TILT_RATE_THRESHOLD_DEG_S
+from platform_model.constants import GRAVITY
 
 
 @dataclass(frozen=True)
@@ -45,8 +46,8 @@ class FirstOrderWashout:
 
     Config = FirstOrderConfig
 
-    def __init__(self, config: FirstOrderConfig, period_s: float) -> None:
-        self.config, self.control_period_s, self.preview_steps = config, period_s, 0
+    def __init__(self, config: FirstOrderConfig, control_period_s: float) -> None:
+        self.config, self.control_period_s, self.preview_steps = config, control_period_s, 0
         self.reset(PlatformFeedback(np.zeros(6), np.zeros(6)))
 
     @classmethod

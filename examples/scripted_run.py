@@ -17,7 +17,7 @@ from cueing.mpc.config import MpcConfig, MpcWeights
 from scenarios.algorithms import AlgorithmSpec
 from scenarios.apps.run import run_scenario
 from scenarios.loop import build_loop
-from scenarios.scenario import Scenario
+from scenarios.scenario import OutputSettings, Scenario
 from scenarios.sources.synthetic import Slalom
 
 
@@ -28,7 +28,7 @@ def scenario(duration_s: float = 20.0) -> Scenario:
                                                   2 * weights.position[4], weights.position[5]))
     mpc = AlgorithmSpec.of("mpc", MpcConfig(weights=calm))
     return Scenario("scripted-slalom", "slalom, calmer MPC", Slalom(), algorithm=mpc, duration_s=duration_s,
-                    record=False)
+                    output=OutputSettings(record=False))
 
 
 def main(out_dir: str = "runs/scripted-slalom", duration_s: float = 20.0) -> dict:

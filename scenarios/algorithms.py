@@ -13,22 +13,28 @@ settings table, ``[algorithm.<key>]`` (``key``: the registered name, or the clas
 ``module:Class``), becomes ``config``: an instance of the class's ``Config`` dataclass when it
 declares one (typed: unknown keys and wrong types are errors, with did-you-mean), else a
 plain dict. See ``docs/algorithms.md``.
+
+The ``[algorithm]`` table itself is loaded by the generic loader of
+:mod:`scenarios.config_io` like every other table: :data:`ALGORITHM_TYPES` is the registry of
+the scenario's typed ``algorithm`` field, and the class it resolves ``type`` to is
+:func:`spec_class` of that type: a frozen dataclass (an :class:`AlgorithmSpec`) whose fields
+are the table's keys, ``<key>`` (the settings) and ``reference_point``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import importlib
 import os
 import sys
-from dataclasses import dataclass
+from dataclasses import field
 from importlib.metadata import entry_points
-from typing import Any
+from typing import Any, Literal
 
 from cueing.interface import AlgorithmContext, CueingAlgorithm
 from platform_model.limits import ReferenceWorkspace
-from scenarios.config_io import from_dict, to_dict
 from scenarios.errors import InputError
 
 GROUP = "cuebench.algorithms"
@@ -109,42 +115,42 @@ def settings_key(kind: str) -> str:
     return kind.rpartition(":")[2].rpartition(".")[2] if ":" in kind else kind
 
 
-@dataclass(frozen=True)
 class AlgorithmSpec:
-    """A scenario's cueing algorithm: the class and its parsed settings.
+    """A scenario's cueing algorithm, ``[algorithm]``: the base of the classes :func:`spec_class` makes.
 
     Parameters
     ----------
-    kind : str
-        ``[algorithm] type`` as written (``mpc``, ``washout``, ``package.module:Class``).
-    cls : type
-        The algorithm class (checked by :func:`check_class`).
-    config : object
-        Its settings: an instance of ``cls.Config``, or a dict when it declares none.
+    <key> : the class's ``Config``, or dict
+        The algorithm's settings (``[algorithm.<key>]``: ``[algorithm.mpc]``, ``[algorithm.washout]``,
+        ``[algorithm.FirstOrderWashout]``).
+    reference_point : {"eye", "pivot"}
+        The point whose motion the algorithm plans: the driver's eye (default) or the
+        pivot of the tilt column.
     """
 
     kind: str
+    """``[algorithm] type`` as written (``mpc``, ``washout``, ``package.module:Class``)."""
     cls: type
-    config: Any
+    """The algorithm class (checked by :func:`check_class`)."""
+    key: str
+    """The settings table's name under ``[algorithm]`` (:func:`settings_key`)."""
+    reference_point: Literal["eye", "pivot"]
 
-    @classmethod
-    def of(cls, kind: str, config: Any = None) -> "AlgorithmSpec":
+    @staticmethod
+    def of(kind: str, config: Any = None, reference_point: Literal["eye", "pivot"] = "eye") -> "AlgorithmSpec":
         """The spec of algorithm ``kind`` with ``config`` (default: its ``Config()``, or ``{}``)."""
-        algorithm = resolve(kind)
-        if config is None:
-            config_class = getattr(algorithm, "Config", None)
-            config = config_class() if config_class is not None else {}
-        return cls(kind, algorithm, config)
+        settings = {} if config is None else {settings_key(kind): config}
+        return spec_class(kind)(**settings, reference_point=reference_point)
 
     @property
-    def key(self) -> str:
-        """The settings table's name under ``[algorithm]``."""
-        return settings_key(self.kind)
+    def config(self) -> Any:
+        """The algorithm's settings: an instance of ``cls.Config``, or a dict when it declares none."""
+        return getattr(self, self.key)
 
-    def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
+    def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> CueingAlgorithm:
         """The algorithm for this workspace and control period (``cls.from_config``)."""
         try:
-            algorithm = self.cls.from_config(self.config, AlgorithmContext(workspace, period_s))
+            algorithm = self.cls.from_config(self.config, AlgorithmContext(workspace, control_period_s))
         except ImportError as exc:
             raise InputError(f"algorithm '{self.kind}': {exc}",
                              fix="install the missing package (the MPC's DAQP backend: pip install 'cuebench[daqp]', "
@@ -154,24 +160,53 @@ class AlgorithmSpec:
         missing = [name for name in PROPERTIES if not hasattr(algorithm, name)]
         if missing:
             raise InputError(f"algorithm '{self.kind}' built an object without {', '.join(missing)}", fix=FIX)
-        if abs(algorithm.control_period_s - period_s) > 1e-12:
+        if abs(algorithm.control_period_s - control_period_s) > 1e-12:
             raise InputError(f"algorithm '{self.kind}' runs at {algorithm.control_period_s} s, "
-                             f"the plant at {period_s} s")
+                             f"the plant at {control_period_s} s")
         return algorithm
 
-    def summary(self) -> dict[str, Any]:
-        """Plain data for ``metrics.json``: type, class and settings."""
-        settings = to_dict(self.config) if dataclasses.is_dataclass(self.config) else dict(self.config)
-        return {"type": self.kind, "class": f"{self.cls.__module__}:{self.cls.__qualname__}", self.key: settings}
+
+    def __reduce__(self) -> tuple:
+        """Pickle by type name (the class is made at run time; a worker process makes its own)."""
+        return AlgorithmSpec.of, (self.kind, self.config, self.reference_point)
 
 
-def algorithm_spec(kind: str, settings: dict[str, Any] | None, where: str = "algorithm") -> AlgorithmSpec:
-    """Resolve ``kind`` and parse its settings table (``where.<key>`` in messages)."""
+@functools.cache
+def spec_class(kind: str) -> type:
+    """The spec dataclass of algorithm type ``kind``: fields ``<key>`` (its settings, default
+    ``Config()`` or ``{}``) and ``reference_point``; one class per type, so specs compare by value."""
     algorithm = resolve(kind)
     key = settings_key(kind)
-    table = settings or {}
-    if not isinstance(table, dict):
-        raise InputError(f"{where}.{key} must be a table, got {table!r}")
+    if not key.isidentifier() or key in AlgorithmSpec.__annotations__ or hasattr(AlgorithmSpec, key):
+        raise InputError(f"algorithm.type '{kind}': '{key}' cannot name its settings table [algorithm.{key}]",
+                         fix="register the class under another name, or rename it")
     config_class = getattr(algorithm, "Config", None)
-    config = from_dict(config_class, table, f"{where}.{key}") if config_class is not None else dict(table)
-    return AlgorithmSpec(kind, algorithm, config)
+    if config_class is not None:
+        settings = (key, config_class, field(default_factory=config_class))
+    else:
+        settings = (key, dict[str, Any], field(default_factory=dict))
+    point = ("reference_point", Literal["eye", "pivot"], field(default="eye", kw_only=True))
+    doc = f"The ``{kind}`` algorithm ({algorithm.__module__}:{algorithm.__qualname__}), see :class:`AlgorithmSpec`."
+    namespace = {"kind": kind, "cls": algorithm, "key": key, "__module__": __name__, "__doc__": doc}
+    return dataclasses.make_dataclass(f"{algorithm.__name__}Spec", [settings, point], bases=(AlgorithmSpec,),
+                                      frozen=True, namespace=namespace)
+
+
+class AlgorithmTypes:
+    """The registry of a scenario's ``algorithm`` field (a :class:`scenarios.config_io.TypeRegistry`):
+    ``type`` resolved by entry point or ``package.module:Class`` to its :func:`spec_class`."""
+
+    def resolve(self, name: Any) -> type:
+        if not isinstance(name, str) or not name:
+            raise InputError(f"algorithm.type must be one of {self.choices()}, got {name!r}")
+        return spec_class(name)
+
+    def name_of(self, obj: Any) -> str:
+        return getattr(obj, "kind", type(obj).__name__)
+
+    def choices(self) -> str:
+        return ", ".join(sorted(registered())) + " or 'package.module:Class'"
+
+
+ALGORITHM_TYPES = AlgorithmTypes()
+"""The registry of the scenario's typed ``algorithm`` field."""

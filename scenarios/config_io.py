@@ -1,4 +1,13 @@
-"""Typed configuration from TOML: nested dataclasses, clear errors, ``--set`` overrides."""
+"""Typed configuration from TOML: nested dataclasses, clear errors, ``--set`` overrides.
+
+One generic loader, :func:`from_dict`, and its inverse, :func:`to_dict`: a TOML table is a
+dataclass, its keys are the field names, nested tables are nested dataclasses. A field made
+with :func:`typed_field` holds one of several classes; its table names the class in
+``type`` (``[source] type = "lap"``), a :class:`TypeRegistry` resolves the name (:class:`ByName`
+for a fixed set; the algorithms' registry, :data:`scenarios.algorithms.ALGORITHM_TYPES`, by entry
+point or ``package.module:Class``), and :func:`to_dict` writes that name back, so
+``from_dict(cls, to_dict(obj)) == obj``.
+"""
 
 from __future__ import annotations
 
@@ -7,8 +16,10 @@ import difflib
 import tomllib
 import types
 import typing
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from scenarios.errors import InputError
 
@@ -63,6 +74,63 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     return out
 
 
+TYPE_KEY = "type"
+"""The key of a typed table that names its class."""
+
+
+class TypeRegistry(Protocol):
+    """The classes a typed field may hold, by the name its table gives in ``type``."""
+
+    def resolve(self, name: Any) -> type:
+        """The dataclass ``name`` stands for (an :class:`InputError` naming the choices when none)."""
+        ...
+
+    def name_of(self, obj: Any) -> str:
+        """The name under which ``obj``'s class is found (what :func:`to_dict` writes in ``type``)."""
+        ...
+
+    def choices(self) -> str:
+        """The names for messages."""
+        ...
+
+
+@dataclass(frozen=True)
+class ByName:
+    """A fixed registry: name -> class (the sources)."""
+
+    classes: Mapping[str, type]
+    where: str
+
+    def resolve(self, name: Any) -> type:
+        if name not in self.classes:
+            raise InputError(f"{self.where}.{TYPE_KEY} must be one of {self.choices()}, got {name!r}")
+        return self.classes[name]
+
+    def name_of(self, obj: Any) -> str:
+        return next((name for name, cls in self.classes.items() if type(obj) is cls), type(obj).__name__)
+
+    def choices(self) -> str:
+        return ", ".join(self.classes)
+
+
+def typed_field(types: TypeRegistry, **kwargs: Any) -> Any:
+    """A dataclass field that holds an instance of one of the classes of ``types``, read from a
+    table whose ``type`` key names the class; without ``type``, the class of the default."""
+    return dataclasses.field(metadata={"types": types}, **kwargs)
+
+
+def _typed(f: dataclasses.Field, value: Any, where: str, default: Any) -> Any:
+    types: TypeRegistry = f.metadata["types"]
+    if not isinstance(value, dict):
+        raise InputError(f"{where}: expected a table, got {value!r}")
+    table = dict(value)
+    kind = table.pop(TYPE_KEY, None)
+    if kind is None and default is not None:
+        kind = types.name_of(default)
+    cls = types.resolve(kind)
+    return from_dict(cls, table, where, default if type(default) is cls else None)
+
+
 def _convert(hint: Any, value: Any, where: str, base: Any = None) -> Any:
     origin = typing.get_origin(hint)
     args = typing.get_args(hint)
@@ -86,6 +154,10 @@ def _convert(hint: Any, value: Any, where: str, base: Any = None) -> Any:
             raise InputError(f"{where}: expected an array, got {value!r}")
         item = args[0] if args else Any
         return tuple(_convert(item, v, f"{where}[{i}]") for i, v in enumerate(value))
+    if origin is dict or hint is dict:
+        if not isinstance(value, dict):
+            raise InputError(f"{where}: expected a table, got {value!r}")
+        return dict(value)
     if dataclasses.is_dataclass(hint):
         if not isinstance(value, dict):
             raise InputError(f"{where}: expected a table, got {value!r}")
@@ -139,18 +211,34 @@ def from_dict(cls: type, data: dict[str, Any], where: str = "", base: Any = None
     kwargs = {name: getattr(base, name) for name in names} if base is not None else {}
     for key, value in data.items():
         path = f"{where}.{key}" if where else key
-        if key not in names:
-            close = difflib.get_close_matches(key, names, n=2)
+        if key not in fields:
+            close = difflib.get_close_matches(key, names, n=2) or _nested_key(hints, key, where)
             fix = f"did you mean {' or '.join(close)}?" if close else f"known keys: {', '.join(names)}"
             raise InputError(f"unknown key '{path}'", fix=fix)
         default = getattr(base, key) if base is not None else _nested_default(fields[key])
-        kwargs[key] = _convert(hints[key], value, path, default if dataclasses.is_dataclass(default) else None)
+        if "types" in fields[key].metadata:
+            kwargs[key] = _typed(fields[key], value, path, default)
+        else:
+            kwargs[key] = _convert(hints[key], value, path, default if dataclasses.is_dataclass(default) else None)
+    for name, f in fields.items():
+        if name not in kwargs and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            types = f.metadata.get("types")
+            fix = f"add [{name}] with {TYPE_KEY} = one of {types.choices()}" if types else None
+            problem = f"{where or cls.__name__} has no [{name}] table" if types else f"{where}: missing '{name}'"
+            raise InputError(problem, fix=fix)
     try:
         return cls(**kwargs)
     except InputError:
         raise
     except (TypeError, ValueError) as exc:
         raise InputError(f"{where or cls.__name__}: {exc}") from None
+
+
+def _nested_key(hints: dict[str, Any], key: str, where: str) -> list[str]:
+    """``key`` where a nested table one level down has it (a key moved into a sub-table)."""
+    prefix = f"{where}." if where else ""
+    nested = [name for name, hint in hints.items() if dataclasses.is_dataclass(hint)]
+    return [f"{prefix}{name}.{key}" for name in nested if key in {f.name for f in dataclasses.fields(hints[name])}]
 
 
 def _nested_default(f: dataclasses.Field) -> Any:
@@ -161,9 +249,17 @@ def _nested_default(f: dataclasses.Field) -> Any:
 
 
 def to_dict(obj: Any) -> Any:
-    """A dataclass (nested) as plain dicts and lists, for TOML-like dumps and metrics.json."""
+    """A dataclass (nested) as plain dicts and lists in the TOML layout (the inverse of
+    :func:`from_dict`; ``None`` stays ``None``), for dumps, overrides and metrics.json."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj) if not f.name.startswith("_")}
+        out = {}
+        for f in dataclasses.fields(obj):
+            if f.name.startswith("_"):
+                continue
+            value = getattr(obj, f.name)
+            types = f.metadata.get("types")
+            out[f.name] = {TYPE_KEY: types.name_of(value), **to_dict(value)} if types else to_dict(value)
+        return out
     if isinstance(obj, (list, tuple)):
         return [to_dict(v) for v in obj]
     return obj

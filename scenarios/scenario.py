@@ -13,11 +13,14 @@ A scenario file has these tables (all optional but ``[source]``)::
     [scaling]                    # scenarios.targets.CueScaling
     [algorithm]                  # type = mpc | washout | package.module:Class; reference_point = eye | pivot
     [algorithm.mpc]              # cueing.mpc.config.MpcConfig (nested: weights, vestibular)
-    [algorithm.washout]          # cueing.washout.WashoutConfig
-                                 # (any algorithm: [algorithm.<name>], see scenarios.algorithms)
+    [algorithm.washout]          # cueing.washout.WashoutConfig (with type = washout)
+                                 # (any algorithm: [algorithm.<name>], its Config: scenarios.algorithms)
     [plant]                      # platform_model.config.PlantConfig
-    [envelope]                   # scenarios.envelope.EnvelopeConfig
-    [output]                     # record = true (write run.rrd)
+    [envelope]                   # platform_model.envelope.EnvelopeConfig
+    [output]                     # OutputSettings: record = true (write run.rrd)
+
+Each table is the dataclass named beside it, key for key (:func:`scenarios.config_io.from_dict`
+loads it; :meth:`Scenario.summary` writes the same layout back).
 
 The shipped library is ``scenarios/library/*.toml``; ``--set key.sub=value`` overrides any
 entry on the command line.
@@ -25,17 +28,19 @@ entry on the command line.
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
+from cueing.mpc.config import MpcConfig
+from cueing.mpc.solvers import resolve_backend
+from platform_model.checks import require_positive
 from platform_model.config import PlantConfig
-from scenarios.algorithms import AlgorithmSpec, algorithm_spec, settings_key
-from scenarios.config_io import apply_overrides, from_dict, load_toml, to_dict
-from scenarios.envelope import EnvelopeConfig
+from platform_model.envelope import EnvelopeConfig
+from scenarios.algorithms import ALGORITHM_TYPES, AlgorithmSpec
+from scenarios.config_io import ByName, apply_overrides, from_dict, load_toml, to_dict, typed_field
 from scenarios.errors import InputError
 from scenarios.sources.lap import LapFile
 from scenarios.sources.synthetic import SYNTHETIC
@@ -49,8 +54,21 @@ SOURCES: dict[str, type] = {"lap": LapFile, **SYNTHETIC}
 
 
 @dataclass(frozen=True)
+class OutputSettings:
+    """What a run writes besides ``trace.parquet`` and ``metrics.json`` (``[output]``).
+
+    Parameters
+    ----------
+    record : bool
+        Write the rerun recording ``run.rrd``.
+    """
+
+    record: bool = True
+
+
+@dataclass(frozen=True)
 class Scenario:
-    """A complete, validated scenario.
+    """A complete, validated scenario: the dataclass of a scenario file, table for table.
 
     Parameters
     ----------
@@ -58,94 +76,63 @@ class Scenario:
         Short name (also the default output folder).
     description : str
         One line on what it shows.
-    source : MotionSource
-        The vehicle motion (a lap file or a synthetic manoeuvre).
+    source : LapFile or a synthetic source
+        The vehicle motion (``[source]``, its class named by ``type``: :data:`SOURCES`).
     scaling : CueScaling
-        Vehicle-to-target scaling.
+        Vehicle-to-target scaling (``[scaling]``).
     algorithm : AlgorithmSpec
-        The cueing algorithm (class and settings).
-    reference_point : {"eye", "pivot"}
-        The point whose motion the algorithm plans: the driver's eye (default) or the
-        pivot of the tilt column.
+        The cueing algorithm (``[algorithm]``, its class named by ``type``: a registered name or
+        ``package.module:Class``, :data:`scenarios.algorithms.ALGORITHM_TYPES`; ``mpc`` when not given).
     plant : PlantConfig
-        The platform plant.
+        The platform plant (``[plant]``).
     envelope : EnvelopeConfig
-        The safety envelope.
+        The safety envelope (``[envelope]``).
     duration_s : float or None
-        Cut the source to this length [s].
-    record : bool
-        Write the rerun recording.
+        Cut the source to this length, or pad it with rest (the envelope then parks the
+        platform) [s].
+    output : OutputSettings
+        What the run writes (``[output]``).
     """
 
     name: str
     description: str
-    source: Any
+    source: Any = typed_field(ByName(SOURCES, "source"))
     scaling: CueScaling = field(default_factory=CueScaling)
-    algorithm: AlgorithmSpec = field(default_factory=lambda: AlgorithmSpec.of("mpc"))
-    reference_point: Literal["eye", "pivot"] = "eye"
+    algorithm: Any = typed_field(ALGORITHM_TYPES, default_factory=lambda: AlgorithmSpec.of("mpc"))
     plant: PlantConfig = field(default_factory=PlantConfig)
     envelope: EnvelopeConfig = field(default_factory=EnvelopeConfig)
     duration_s: float | None = None
-    record: bool = True
+    output: OutputSettings = field(default_factory=OutputSettings)
+
+    def __post_init__(self) -> None:
+        if self.duration_s is not None:
+            require_positive(self, "duration_s")
+
+    @property
+    def record(self) -> bool:
+        """Whether the run writes the rerun recording (``output.record``)."""
+        return self.output.record
 
     def summary(self) -> dict[str, Any]:
-        """The scenario as plain data (for metrics.json and reports)."""
-        source_type = next((k for k, v in SOURCES.items() if isinstance(self.source, v)), type(self.source).__name__)
+        """The scenario as plain data in the TOML layout (for metrics.json and reports), with
+        the algorithm's class and, for the MPC, the QP backend that runs."""
         data = to_dict(self)
-        data["source"] = {"type": source_type, **to_dict(self.source)}
-        describe = getattr(self.algorithm, "summary", None)  # any object with build() may stand in for a spec
-        data["algorithm"] = describe() if describe is not None else {"type": type(self.algorithm).__name__}
+        if isinstance(self.algorithm, AlgorithmSpec):  # any object with build() may stand in for a spec
+            data["algorithm"]["class"] = f"{self.algorithm.cls.__module__}:{self.algorithm.cls.__qualname__}"
+            if isinstance(self.algorithm.config, MpcConfig):
+                data["algorithm"]["backend_used"] = resolve_backend(self.algorithm.config.backend)
         return data
 
 
-def _typed(table: dict[str, Any], registry: dict[str, type], where: str) -> Any:
-    table = dict(table)
-    kind = table.pop("type", None)
-    if kind not in registry:
-        raise InputError(f"{where}.type must be one of {', '.join(registry)}, got {kind!r}")
-    return from_dict(registry[kind], table, f"{where}")
-
-
 def scenario_from_dict(data: dict[str, Any], where: str = "scenario") -> Scenario:
-    """Build a :class:`Scenario` from parsed TOML (see the module docstring for the layout)."""
-    data = dict(data)
-    known = {f.name for f in dataclasses.fields(Scenario)} - {"reference_point", "record"} | {"output"}
-    unknown = set(data) - known
-    if unknown:
-        raise InputError(f"unknown top-level keys {sorted(unknown)} in {where}", fix=f"known: {sorted(known)}")
-    if "source" not in data:
-        raise InputError(f"{where} has no [source] table", fix='add [source] with type = "lap" (or a synthetic source)')
-    algorithm_table = dict(data.get("algorithm", {}))
-    kind = algorithm_table.pop("type", "mpc")
-    reference_point = algorithm_table.pop("reference_point", "eye")
-    if reference_point not in ("eye", "pivot"):
-        raise InputError(f"algorithm.reference_point must be 'eye' or 'pivot', got {reference_point!r}")
-    spec = algorithm_spec(kind, algorithm_table.pop(settings_key(kind), {}) if isinstance(kind, str) else {})
-    if algorithm_table:
-        moved = " (the MPC's backend is now algorithm.mpc.backend)" if "backend" in algorithm_table else ""
-        raise InputError(f"unknown keys in [algorithm]: {sorted(algorithm_table)}{moved}",
-                         fix=f"[algorithm] takes type, reference_point and the table [algorithm.{settings_key(kind)}]")
-    output = dict(data.get("output", {}))
-    record = output.pop("record", True)
-    if output or not isinstance(record, bool):
-        raise InputError(f"[output] takes only record = true/false, got {data.get('output')!r}")
-    kwargs: dict[str, Any] = {
-        "name": str(data.get("name", "scenario")),
-        "description": str(data.get("description", "")),
-        "source": _typed(data["source"], SOURCES, "source"),
-        "algorithm": spec,
-        "reference_point": reference_point,
-        "record": record,
-    }
-    for key, cls in (("scaling", CueScaling), ("plant", PlantConfig), ("envelope", EnvelopeConfig)):
-        if key in data:
-            kwargs[key] = from_dict(cls, data[key], key)
-    if data.get("duration_s") is not None:
-        duration = data["duration_s"]
-        if isinstance(duration, bool) or not isinstance(duration, (int, float)) or duration <= 0:
-            raise InputError(f"duration_s must be a positive number, got {duration!r}")
-        kwargs["duration_s"] = float(duration)
-    return Scenario(**kwargs)
+    """Build a :class:`Scenario` from parsed TOML (the layout of the module docstring); an error
+    names the file (``where``) and the key as a scenario file and ``--set`` spell it."""
+    try:
+        return from_dict(Scenario, {"name": "scenario", "description": "", **data})
+    except InputError as exc:
+        if exc.source is not None:
+            raise
+        raise InputError(exc.problem, source=where, column=exc.column, row=exc.row, fix=exc.fix) from None
 
 
 def library() -> dict[str, Path]:

@@ -12,11 +12,15 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import math
 import re
+import types
 import typing
 from dataclasses import dataclass
 from typing import Any
 
+from platform_model import checks
+from scenarios.algorithms import AlgorithmSpec
 from scenarios.scenario import SOURCES, Scenario
 
 _PARAM = re.compile(r"^    (\w[\w, ]*) : ")
@@ -88,14 +92,36 @@ def _text(value: Any) -> str:
     return str(value)
 
 
+_FIELD_CHECK = re.compile(r"\b(require_\w+)\(self((?:, *[\"']\w+[\"'])+)\)")
+
+
+def _check_needs() -> dict[str, str]:
+    """``require_*`` function name -> what it requires, in its own words (its message for a NaN)."""
+    needs = {}
+    for name, check in vars(checks).items():
+        if name.startswith("require_") and callable(check):
+            try:
+                check(types.SimpleNamespace(value=math.nan), "value")
+            except checks.ConfigError as exc:
+                needs[name] = str(exc).partition(" must be ")[2].rpartition(", got")[0]
+    return needs
+
+
 def checked_ranges(cls: type) -> dict[str, str]:
-    """Field name -> range, from the literal ``"Class.field must be ..."`` messages of the class's checks."""
+    """Field name -> range, from the class's checks: the literal ``"Class.field must be ..."``
+    messages and the field checks of :mod:`platform_model.checks` (``require_positive(self, "a")``)."""
     try:
         source = inspect.getsource(cls)
     except (OSError, TypeError):
         return {}
     pattern = re.compile(rf"[\"']{cls.__name__}\.(\w+) must be ([^\"'(]*(?:\([^\"')]*[\])][^\"'(]*)?)")
-    return {name: text.strip().rstrip(",") for name, text in pattern.findall(source) if text.strip()}
+    ranges = {name: text.strip().rstrip(",") for name, text in pattern.findall(source) if text.strip()}
+    needs = _check_needs()
+    for check, names in _FIELD_CHECK.findall(source):
+        for name in re.findall(r"\w+", names):
+            if check in needs:
+                ranges.setdefault(name, needs[check])
+    return ranges
 
 
 def _allowed(hint: Any, doc: str, checked: str | None = None) -> str:
@@ -150,18 +176,15 @@ def scenario_keys(scenario: Scenario) -> list[Key]:
         Key("name", _text(scenario.name), "(file name)", "-", "-", docs["name"].split(". ")[0]),
         Key("description", _text(scenario.description), '""', "-", "-", docs["description"].split(". ")[0]),
         Key("duration_s", _text(scenario.duration_s), "(none)", "s", "> 0", docs["duration_s"].split(". ")[0]),
-        Key("output.record", _text(scenario.record), "true", "-", "true | false", docs["record"].split(". ")[0]),
-        Key("source.type", _text(source_type), "(required)", "-", " | ".join(SOURCES), "The vehicle motion"),
     ]
+    keys += config_keys(scenario.output, "output")
+    keys.append(Key("source.type", _text(source_type), "(required)", "-", " | ".join(SOURCES), "The vehicle motion"))
     keys += config_keys(scenario.source, "source", type(scenario.source)() if _constructible(scenario.source) else None)
     keys += config_keys(scenario.scaling, "scaling")
     keys.append(Key("algorithm.type", _text(getattr(spec, "kind", type(spec).__name__)), '"mpc"', "-",
                     "a registered name | package.module:Class", "The cueing algorithm (docs/algorithms.md)"))
-    keys.append(Key("algorithm.reference_point", _text(scenario.reference_point), '"eye"', "-", '"eye" | "pivot"',
-                    docs["reference_point"].split(". ")[0]))
-    config = getattr(spec, "config", None)
-    if dataclasses.is_dataclass(config):
-        keys += config_keys(config, f"algorithm.{spec.key}", type(config)())
+    if isinstance(spec, AlgorithmSpec):  # reference_point and the settings table [algorithm.<key>]
+        keys += config_keys(spec, "algorithm", type(spec)())
     keys += config_keys(scenario.plant, "plant")
     keys += config_keys(scenario.envelope, "envelope")
     return keys

@@ -27,11 +27,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 
-from cueing.vestibular import CHANNELS, GRAVITY, REST_STIMULUS, perceive  # noqa: E402
+from cueing.vestibular import CHANNELS, REST_STIMULUS, perceive  # noqa: E402
+from platform_model.constants import GRAVITY  # noqa: E402
 from platform_model.limits import DOF_NAMES, TABLE_1  # noqa: E402
-from scenarios.apps.run import RunResult  # noqa: E402
 from scenarios.outputs.figures import LIMIT_STYLE, channel_figure, tilt_rate_figure, workspace_figure  # noqa: E402
 from scenarios.outputs.metrics import scaling_text  # noqa: E402
+from scenarios.outputs.result import RunResult  # noqa: E402
 from scenarios.outputs.trace import read_column  # noqa: E402
 
 
@@ -70,7 +71,7 @@ def _cell(value: float | None) -> str:
     return f"{value:.3f}" if abs(value) < 1000 else f"{value:.0f}"
 
 
-def tilt_and_translation(result: RunResult, period_s: float) -> tuple[np.ndarray, np.ndarray]:
+def tilt_and_translation(result: RunResult, control_period_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Perceived contributions of tilt and of translation to the platform's f_x."""
     f_x = _col(result, "platform_f_x")
     tilt = -GRAVITY * np.sin(_col(result, "pos_pitch"))
@@ -78,7 +79,7 @@ def tilt_and_translation(result: RunResult, period_s: float) -> tuple[np.ndarray
     for part in (tilt, f_x - tilt):
         stimulus = np.tile(REST_STIMULUS, (len(part), 1))
         stimulus[:, 0] = part
-        parts.append(perceive(stimulus, period_s)[:, 0])
+        parts.append(perceive(stimulus, control_period_s)[:, 0])
     return parts[0], parts[1]
 
 
@@ -92,15 +93,15 @@ PSD_SEGMENT = 8192
 """Welch segment length [samples]: 82 s at 100 Hz, a resolution of 0.012 Hz."""
 
 
-def _figure6(results: dict[str, RunResult], path: Path, period_s: float) -> None:
+def _figure6(results: dict[str, RunResult], path: Path, control_period_s: float) -> None:
     fig, axes = plt.subplots(1, len(results), figsize=(5.5 * len(results), 4), sharey=True, squeeze=False)
     for ax, (name, result) in zip(axes[0], results.items()):
-        tilt, translation = tilt_and_translation(result, period_s)
+        tilt, translation = tilt_and_translation(result, control_period_s)
         target = _col(result, "target_perceived_f_x")
         segment = min(PSD_SEGMENT, len(target))
         peak = 0.0
         for data, label in ((target, "target"), (tilt, "pitch (tilt)"), (translation, "longitudinal (translation)")):
-            freq, power = signal.welch(data - data.mean(), fs=1.0 / period_s, nperseg=segment)
+            freq, power = signal.welch(data - data.mean(), fs=1.0 / control_period_s, nperseg=segment)
             shown = (freq >= PSD_BAND_HZ[0]) & (freq <= PSD_BAND_HZ[1])
             peak = max(peak, float(power[shown].max(initial=0.0)))
             ax.loglog(freq[1:], power[1:], label=label)
@@ -138,7 +139,9 @@ def _figure7(results: dict[str, RunResult], path: Path) -> None:
     plt.close(fig)
 
 
-def write_report(out_dir: Path, results: dict[str, RunResult], scenario_name: str, period_s: float = 0.01) -> Path:
+def write_report(
+    out_dir: Path, results: dict[str, RunResult], scenario_name: str, control_period_s: float = 0.01
+) -> Path:
     """Write ``report.md`` and its figures into ``out_dir``; return the report's path."""
     out_dir = Path(out_dir)
     channel_figure(results, out_dir / "fig5_tracking.png", "f_x", ("x", "pitch"),
@@ -148,7 +151,7 @@ def write_report(out_dir: Path, results: dict[str, RunResult], scenario_name: st
     channel_figure(results, out_dir / "yaw.png", "w_z", ("yaw",), "Perceived yaw rate and yaw")
     tilt_rate_figure(results, out_dir / "tilt_rate.png")
     workspace_figure(results, out_dir / "workspace.png")
-    _figure6(results, out_dir / "fig6_frequency.png", period_s)
+    _figure6(results, out_dir / "fig6_frequency.png", control_period_s)
     mpc_runs = {name: r for name, r in results.items() if r.metrics.scenario.get("algorithm", {}).get("type") == "mpc"}
     figures = ["fig5_tracking.png", "lateral.png", "yaw.png", "tilt_rate.png", "workspace.png", "fig6_frequency.png"]
     if len(mpc_runs) >= 2:

@@ -1,12 +1,13 @@
 """Algorithms by name or ``package.module:Class``: the example plugin end to end, and the errors."""
 
 import json
+import pickle
 import textwrap
 from pathlib import Path
 
 import pytest
 
-from scenarios.algorithms import AlgorithmSpec, registered, resolve
+from scenarios.algorithms import AlgorithmSpec, registered, resolve, spec_class
 from scenarios.apps.cli import main
 from scenarios.errors import InputError
 from scenarios.scenario import load_scenario
@@ -86,14 +87,28 @@ def test_built_object_without_properties_is_refused(tmp_path, monkeypatch):
         ("no_such_module_13:Thing", "cannot import module 'no_such_module_13'"),
         ("scenarios.algorithms:Nothing", "module 'scenarios.algorithms' has no 'Nothing'"),
         ("scenarios.algorithms:GROUP", "is not a class"),
+        (3, "algorithm.type must be one of .*mpc.*washout or 'package.module:Class', got 3"),
     ],
 )
 def test_bad_algorithm_type(kind, match):
+    value = f"'{kind}'" if isinstance(kind, str) else str(kind)
     with pytest.raises(InputError, match=match):
-        load_scenario("lap", [f"algorithm.type='{kind}'"])
+        load_scenario("lap", [f"algorithm.type={value}"])
 
 
 def test_unknown_algorithm_keys_are_refused_and_the_moved_backend_is_pointed_at():
-    with pytest.raises(InputError, match=r"unknown keys in \[algorithm\]: \['backend'\].*algorithm.mpc.backend"):
+    with pytest.raises(InputError, match=r"lap.toml: unknown key 'algorithm.backend'\n.*did you mean algorithm.mpc.backend"):
         load_scenario("lap", ["algorithm.backend='piqp'"])
     assert load_scenario("lap", ["algorithm.mpc.backend='piqp'"]).algorithm.config.backend == "piqp"
+
+
+def test_the_algorithm_table_is_a_spec_dataclass_of_its_type(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    lap = load_scenario("lap", ["algorithm.reference_point='pivot'"])
+    assert type(lap.algorithm) is spec_class("mpc") and lap.algorithm.reference_point == "pivot"
+    assert lap == load_scenario("lap", ["algorithm.reference_point='pivot'"])  # one class per type: equal by value
+    plugin = load_scenario("examples/my_algorithm.toml", ["algorithm.FirstOrderWashout.gain=0.3"])
+    assert plugin.algorithm == AlgorithmSpec.of("examples.my_algorithm:FirstOrderWashout",
+                                                plugin.algorithm.cls.Config(gain=0.3))
+    for scenario in (lap, plugin):  # parallel runs send scenarios to worker processes
+        assert pickle.loads(pickle.dumps(scenario)) == scenario

@@ -18,10 +18,10 @@ from cueing.interface import CueCommand, PlatformFeedback, StepStatus
 from cueing.mpc.config import MpcConfig, MpcWeights
 from cueing.washout import RotationalChannel, TiltChannel, TranslationalChannel, WashoutConfig
 from platform_model.limits import DOF_NAMES, TABLE_1
-from scenarios.envelope import EnvelopeConfig
+from platform_model.envelope import EnvelopeConfig
 from scenarios.apps.run import run_scenario
 from scenarios.algorithms import AlgorithmSpec
-from scenarios.scenario import Scenario
+from scenarios.scenario import OutputSettings, Scenario
 from scenarios.sources.synthetic import RandomMotion
 from scenarios.sources.validation import MAX_ACCELERATION, MAX_ANGULAR_VELOCITY
 from scenarios.targets import CueScaling
@@ -64,7 +64,6 @@ def mpc_tunings(draw) -> AlgorithmSpec:
     config = MpcConfig(
         prediction_horizon=horizon,
         control_moves=draw(st.integers(2, min(12, horizon - 1))),
-        constrained_steps=draw(st.integers(4, 16)),
         weights=weights,
         limit_margin=draw(st.floats(0.5, 1.0)),
         tilt_rate_limit_deg_s=draw(st.one_of(st.none(), st.floats(0.5, 10.0))),
@@ -91,7 +90,7 @@ def washout_tunings(draw) -> AlgorithmSpec:
 
 
 def envelopes() -> st.SearchStrategy[EnvelopeConfig]:
-    """Envelope fractions over the range it guarantees (scenarios/envelope.py): positions
+    """Envelope fractions over the range it guarantees (platform_model/envelope.py): positions
     up to 0.99 (the end stops are at 1), velocities up to 1, accelerations up to 0.85."""
     return st.builds(
         EnvelopeConfig,
@@ -120,7 +119,7 @@ def assert_inside_table_1(result, envelope: EnvelopeConfig | None = None):
 
 @given(source=stimuli(), scaling=scalings(), algorithm=st.one_of(mpc_tunings(), washout_tunings()), envelope=envelopes())
 def test_any_stimulus_scaling_tuning_and_envelope_keeps_the_plant_inside(source, scaling, algorithm, envelope, tmp_path_factory):
-    scenario = Scenario("property", "", source, scaling, algorithm, envelope=envelope, record=False)
+    scenario = Scenario("property", "", source, scaling, algorithm, envelope=envelope, output=OutputSettings(record=False))
     result = run_scenario(scenario, tmp_path_factory.mktemp("run"))
     assert_inside_table_1(result, envelope)
 
@@ -159,7 +158,7 @@ class RogueAlgorithm:
 @given(seed=st.integers(0, 2**31 - 1), nan_probability=st.sampled_from([0.0, 0.0, 0.002, 0.02]), envelope=envelopes())
 def test_a_rogue_algorithm_cannot_drive_the_plant_out_of_table_1(seed, nan_probability, envelope, tmp_path_factory):
     source = RandomMotion(seed=0, duration_s=DURATION_S)
-    scenario = Scenario("rogue", "", source, envelope=envelope, record=False)
+    scenario = Scenario("rogue", "", source, envelope=envelope, output=OutputSettings(record=False))
     result = run_scenario(scenario, tmp_path_factory.mktemp("run"), algorithm=RogueAlgorithm(seed, nan_probability))
     assert_inside_table_1(result, envelope)
     table = pq.read_table(result.trace_path)
@@ -174,7 +173,8 @@ def test_the_default_mpc_and_washout_survive_the_largest_stimulus(tmp_path):
     source = RandomMotion(seed=7, force_amplitude=MAX_ACCELERATION, angular_amplitude=MAX_ANGULAR_VELOCITY, bandwidth_hz=5.0, jumps=4, duration_s=DURATION_S)
     scaling = CueScaling(gain=(1.0,) * 6, limit=None)
     for name, algorithm in (("mpc", AlgorithmSpec.of("mpc")), ("washout", AlgorithmSpec.of("washout"))):
-        result = run_scenario(Scenario(name, "", source, scaling, algorithm, record=False), tmp_path / name)
+        result = run_scenario(Scenario(name, "", source, scaling, algorithm, output=OutputSettings(record=False)),
+                              tmp_path / name)
         assert_inside_table_1(result)
         assert result.metrics.fault is None
 
@@ -184,7 +184,8 @@ def test_tighter_envelope_fractions_are_obeyed_by_the_plant(tmp_path):
     envelope = EnvelopeConfig(position_fraction=0.5, velocity_fraction=0.5, acceleration_fraction=0.5)
     mpc = AlgorithmSpec.of("mpc", replace(MpcConfig(), limit_margin=1.0))
     scaling = CueScaling(gain=(1.0,) * 6, limit=None)
-    result = run_scenario(Scenario("tight", "", source, scaling, mpc, envelope=envelope, record=False), tmp_path)
+    scenario = Scenario("tight", "", source, scaling, mpc, envelope=envelope, output=OutputSettings(record=False))
+    result = run_scenario(scenario, tmp_path)
     assert_inside_table_1(result, envelope)
     for d, use in result.metrics.dofs.items():
         assert use.velocity.peak_fraction <= 0.5 * 1.1, d  # servo overshoot on top of the half limit

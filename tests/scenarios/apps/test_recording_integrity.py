@@ -42,8 +42,8 @@ class InterruptedMpc:
     inner: AlgorithmSpec = field(default_factory=lambda: AlgorithmSpec.of("mpc"))
     _error: BaseException | None = None
 
-    def build(self, workspace, period_s):
-        return _Interrupting(self.inner.build(workspace, period_s), self.at_step, self._error)
+    def build(self, workspace, control_period_s):
+        return _Interrupting(self.inner.build(workspace, control_period_s), self.at_step, self._error)
 
 def rows_per_entity(path):
     rows = {}
