@@ -9,8 +9,9 @@ cues), in the channels of :data:`cueing.vestibular.CHANNELS`:
 - angular velocity (semicircular canals), same source: 3.0 deg/s roll, 3.6 deg/s pitch,
   2.6 deg/s yaw;
 - tilt rate: 3 deg/s, the rotation-rate threshold below which tilt coordination is not
-  felt as rotation (Groen & Bles, 2004). It is ONE value for roll and pitch, and the one the
-  tilt-rate metric and the MPC's tilt-rate limit refer to.
+  felt as rotation (Groen & Bles, 2004). It is ONE value for roll and pitch, read from
+  :data:`cueing.vestibular.TILT_RATE_THRESHOLD_DEG_S` (where the MPC's tilt-rate limit, the
+  washout's and the tilt-rate metric read it too), not a second copy.
 
 References: L. D. Reid and M. A. Nahon, "Flight simulation motion-base drive algorithms:
 Part 1 - Developing and testing the equations", UTIAS Report 296, University of Toronto,
@@ -24,6 +25,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from cueing.vestibular import TILT_RATE_THRESHOLD_DEG_S
 
 
 @dataclass(frozen=True)
@@ -46,7 +49,7 @@ class PerceptionThresholds:
 
     specific_force: tuple[float, ...] = (0.17, 0.17, 0.28)
     angular_velocity: tuple[float, ...] = tuple(math.radians(v) for v in (3.0, 3.6, 2.6))
-    tilt_rate: float = math.radians(3.0)
+    tilt_rate: float = math.radians(TILT_RATE_THRESHOLD_DEG_S)
     source: str = "Reid & Nahon (1985), UTIAS Report 296"
     tilt_rate_source: str = "Groen & Bles (2004), J. Vestibular Research 14(5)"
 

@@ -11,10 +11,10 @@ A scenario file has these tables (all optional but ``[source]``)::
     path = ""                    # lap: empty = the embedded default lap
 
     [scaling]                    # scenarios.targets.CueScaling
-    [algorithm]                  # type = mpc (MpcSpec: backend, reference_point) | washout | optimal
+    [algorithm]                  # type = mpc | washout | optimal | package.module:Class; reference_point = eye | pivot
     [algorithm.mpc]              # cueing.mpc.config.MpcConfig (nested: weights, vestibular)
     [algorithm.washout]          # cueing.washout.WashoutConfig (with type = washout)
-    [algorithm.optimal]          # cueing.optimal.config.OptimalConfig (with type = optimal; nested: mpc)
+                                 # (any algorithm: [algorithm.<name>], its Config: scenarios.algorithms)
     [plant]                      # platform_model.config.PlantConfig
     [envelope]                   # platform_model.envelope.EnvelopeConfig
     [output]                     # OutputSettings: record = true (write run.rrd)
@@ -28,23 +28,19 @@ entry on the command line.
 
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
-from cueing.interface import CueingAlgorithm
 from cueing.mpc.config import MpcConfig
-from cueing.mpc.controller import MpcCueing
-from cueing.mpc.solvers import BACKENDS, available_backends
-from cueing.optimal.algorithm import OptimalCueing
-from cueing.optimal.config import OptimalConfig
-from cueing.washout import ClassicalWashout, WashoutConfig
+from cueing.mpc.solvers import resolve_backend
+from platform_model.checks import require_positive
 from platform_model.config import PlantConfig
 from platform_model.envelope import EnvelopeConfig
-from platform_model.limits import ReferenceWorkspace
-from platform_model.checks import require_positive
-from scenarios.config_io import apply_overrides, from_dict, load_toml, to_dict, typed_field
+from scenarios.algorithms import ALGORITHM_TYPES, AlgorithmSpec
+from scenarios.config_io import ByName, apply_overrides, from_dict, load_toml, to_dict, typed_field
 from scenarios.errors import InputError
 from scenarios.sources.lap import LapFile
 from scenarios.sources.synthetic import SYNTHETIC
@@ -55,115 +51,6 @@ LIBRARY: Path = Path(str(resources.files("scenarios") / "library"))
 
 SOURCES: dict[str, type] = {"lap": LapFile, **SYNTHETIC}
 """Source types by the name used in ``[source] type``."""
-
-
-@dataclass(frozen=True)
-class MpcSpec:
-    """The MPC cueing algorithm with its QP backend (``[algorithm] type = "mpc"``).
-
-    Parameters
-    ----------
-    mpc : MpcConfig
-        The controller's settings (``[algorithm.mpc]``).
-    backend : {"auto", "piqp", "daqp"}
-        QP backend; ``auto`` takes DAQP (warm-started active set) when the ``daqp`` extra
-        is installed, else PIQP (dense interior point, always installed).
-    reference_point : {"eye", "pivot"}
-        The point whose motion the algorithm plans: the driver's eye (default) or the
-        pivot of the tilt column.
-    """
-
-    mpc: MpcConfig = field(default_factory=MpcConfig)
-    backend: Literal["auto", "piqp", "daqp"] = "auto"
-    reference_point: Literal["eye", "pivot"] = field(default="eye", kw_only=True)
-
-    @property
-    def config(self) -> MpcConfig:
-        """The algorithm's configuration (every specification has one)."""
-        return self.mpc
-
-    @property
-    def backend_name(self) -> str:
-        """The backend that will run."""
-        if self.backend != "auto":
-            return self.backend
-        return "daqp" if "daqp" in available_backends() else "piqp"
-
-    def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> CueingAlgorithm:
-        """The controller for this workspace."""
-        if abs(self.mpc.control_period_s - control_period_s) > 1e-12:
-            problem = f"algorithm.mpc.control_period_s ({self.mpc.control_period_s}) differs from the plant's ({control_period_s})"
-            raise InputError(problem)
-        try:
-            solver = BACKENDS[self.backend_name]()
-        except ImportError:
-            fix = "pip install 'cuebench[daqp]', or set algorithm.backend = 'piqp'"
-            raise InputError(f"QP backend '{self.backend_name}' is not installed", fix=fix) from None
-        return MpcCueing(self.mpc, workspace, solver)
-
-
-@dataclass(frozen=True)
-class WashoutSpec:
-    """The classical washout baseline (``[algorithm] type = "washout"``).
-
-    Parameters
-    ----------
-    washout : WashoutConfig
-        Filter settings (``[algorithm.washout]``).
-    reference_point : {"eye", "pivot"}
-        The point whose motion the algorithm plans (as for :class:`MpcSpec`).
-    """
-
-    washout: WashoutConfig = field(default_factory=WashoutConfig)
-    reference_point: Literal["eye", "pivot"] = field(default="eye", kw_only=True)
-
-    @property
-    def config(self) -> WashoutConfig:
-        """The algorithm's configuration (every specification has one)."""
-        return self.washout
-
-    def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> CueingAlgorithm:
-        """The filter algorithm (the workspace is not its concern: the envelope's is)."""
-        return ClassicalWashout(self.washout, control_period_s)
-
-
-@dataclass(frozen=True)
-class OptimalSpec:
-    """The offline optimum of the MPC's problem, the whole target known (``[algorithm] type = "optimal"``).
-
-    Parameters
-    ----------
-    optimal : OptimalConfig
-        The MPC whose problem is solved (``[algorithm.optimal.mpc]``) and the windowing
-        (``[algorithm.optimal]``).
-    reference_point : {"eye", "pivot"}
-        The point whose motion the algorithm plans (as for :class:`MpcSpec`).
-    """
-
-    optimal: OptimalConfig = field(default_factory=OptimalConfig)
-    reference_point: Literal["eye", "pivot"] = field(default="eye", kw_only=True)
-
-    @classmethod
-    def of(cls, spec: MpcSpec) -> "OptimalSpec":
-        """The optimum of an MPC specification: its model, weights and limits, its reference point."""
-        return cls(OptimalConfig(mpc=spec.mpc), reference_point=spec.reference_point)
-
-    @property
-    def config(self) -> OptimalConfig:
-        """The algorithm's configuration (every specification has one)."""
-        return self.optimal
-
-    def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> CueingAlgorithm:
-        """The optimum for this workspace."""
-        if abs(self.optimal.control_period_s - control_period_s) > 1e-12:
-            period = self.optimal.control_period_s
-            raise InputError(f"algorithm.optimal.mpc.control_period_s ({period}) differs from the plant's "
-                             f"({control_period_s})")
-        return OptimalCueing(self.optimal, workspace)
-
-
-ALGORITHMS: dict[str, type] = {"mpc": MpcSpec, "washout": WashoutSpec, "optimal": OptimalSpec}
-"""Algorithm specifications by the name used in ``[algorithm] type``."""
 
 
 @dataclass(frozen=True)
@@ -193,9 +80,9 @@ class Scenario:
         The vehicle motion (``[source]``, its class named by ``type``: :data:`SOURCES`).
     scaling : CueScaling
         Vehicle-to-target scaling (``[scaling]``).
-    algorithm : MpcSpec, WashoutSpec or OptimalSpec
-        The cueing algorithm (``[algorithm]``, its class named by ``type``: :data:`ALGORITHMS`;
-        ``mpc`` when not given).
+    algorithm : AlgorithmSpec
+        The cueing algorithm (``[algorithm]``, its class named by ``type``: a registered name or
+        ``package.module:Class``, :data:`scenarios.algorithms.ALGORITHM_TYPES`; ``mpc`` when not given).
     plant : PlantConfig
         The platform plant (``[plant]``).
     envelope : EnvelopeConfig
@@ -209,9 +96,9 @@ class Scenario:
 
     name: str
     description: str
-    source: Any = typed_field(SOURCES)
+    source: Any = typed_field(ByName(SOURCES, "source"))
     scaling: CueScaling = field(default_factory=CueScaling)
-    algorithm: Any = typed_field(ALGORITHMS, default_factory=MpcSpec)
+    algorithm: Any = typed_field(ALGORITHM_TYPES, default_factory=lambda: AlgorithmSpec.of("mpc"))
     plant: PlantConfig = field(default_factory=PlantConfig)
     envelope: EnvelopeConfig = field(default_factory=EnvelopeConfig)
     duration_s: float | None = None
@@ -228,21 +115,41 @@ class Scenario:
 
     def summary(self) -> dict[str, Any]:
         """The scenario as plain data in the TOML layout (for metrics.json and reports), with
-        the QP backend that runs."""
+        the algorithm's class and, for the MPC, the QP backend that runs."""
         data = to_dict(self)
-        if isinstance(self.algorithm, MpcSpec):
-            data["algorithm"]["backend_used"] = self.algorithm.backend_name
+        if isinstance(self.algorithm, AlgorithmSpec):  # any object with build() may stand in for a spec
+            data["algorithm"]["class"] = f"{self.algorithm.cls.__module__}:{self.algorithm.cls.__qualname__}"
+            if isinstance(self.algorithm.config, MpcConfig):
+                data["algorithm"]["backend_used"] = resolve_backend(self.algorithm.config.backend)
         return data
 
 
 def scenario_from_dict(data: dict[str, Any], where: str = "scenario") -> Scenario:
-    """Build a :class:`Scenario` from parsed TOML (the layout of the module docstring)."""
-    return from_dict(Scenario, {"name": "scenario", "description": "", **data}, where)
+    """Build a :class:`Scenario` from parsed TOML (the layout of the module docstring); an error
+    names the file (``where``) and the key as a scenario file and ``--set`` spell it."""
+    try:
+        return from_dict(Scenario, {"name": "scenario", "description": "", **data})
+    except InputError as exc:
+        if exc.source is not None:
+            raise
+        raise InputError(exc.problem, source=where, column=exc.column, row=exc.row, fix=exc.fix) from None
 
 
 def library() -> dict[str, Path]:
     """The shipped scenarios by name."""
     return {path.stem: path for path in sorted(LIBRARY.glob("*.toml"))}
+
+
+def scenario_path(name_or_path: str) -> Path:
+    """The file of a library name (``cuebench list``) or a path; a misspelt name gets did-you-mean."""
+    shipped = library()
+    if name_or_path in shipped:
+        return shipped[name_or_path]
+    if Path(name_or_path).suffix == ".toml" or Path(name_or_path).exists():
+        return Path(name_or_path)
+    close = difflib.get_close_matches(name_or_path, list(shipped), n=3)
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
+    raise InputError(f"no scenario '{name_or_path}'", fix=f"{hint}use a TOML file, or one of: {', '.join(shipped)}")
 
 
 def load_scenario(
@@ -266,13 +173,7 @@ def load_scenario(
     Scenario
         The validated scenario.
     """
-    shipped = library()
-    if name_or_path in shipped:
-        path = shipped[name_or_path]
-    elif Path(name_or_path).suffix == ".toml" or Path(name_or_path).exists():
-        path = Path(name_or_path)
-    else:
-        raise InputError(f"no scenario '{name_or_path}'", fix=f"use a file, or one of: {', '.join(shipped)}")
+    path = scenario_path(name_or_path)
     data = load_toml(path)
     if lap is not None:
         data["source"] = {"type": "lap", "path": lap, "format": lap_format or "csv"}
@@ -280,4 +181,12 @@ def load_scenario(
         raise InputError("--format needs --lap")
     data = apply_overrides(data, overrides or [])
     data.setdefault("name", path.stem)
+    if lap is not None:
+        data["name"] = run_name(str(data["name"]), lap)
     return scenario_from_dict(data, str(path))
+
+
+def run_name(scenario_name: str, lap: str) -> str:
+    """The name of a scenario replaying ``lap``: the lap's file name (after the scenario's, unless the default)."""
+    stem = Path(lap).stem
+    return stem if scenario_name == "lap" else f"{scenario_name}-{stem}"

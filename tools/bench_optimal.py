@@ -119,7 +119,7 @@ def objectives(out_dir: Path, horizons_s: tuple[float, ...] = (1.0, 2.0, 5.0)) -
     from cueing.vestibular import CHANNELS
     from scenarios.apps.run import run_scenario
     from scenarios.outputs.trace import read_column
-    from scenarios.scenario import MpcSpec
+    from scenarios.algorithms import AlgorithmSpec
 
     scenario = _scenario("default", None, 0.0)
     optimum = build_loop(scenario).algorithm
@@ -130,7 +130,7 @@ def objectives(out_dir: Path, horizons_s: tuple[float, ...] = (1.0, 2.0, 5.0)) -
     variants = {"mpc": config}
     variants |= {f"mpc-preview-{h:g}s": replace(config, preview=True, prediction_horizon=n) for h, n in steps.items()}
     for name, mpc_config in variants.items():
-        mpc = InputRecorder(build_loop(scenario, MpcSpec(mpc_config)).algorithm)
+        mpc = InputRecorder(build_loop(scenario, AlgorithmSpec.of("mpc", mpc_config)).algorithm)
         run = run_scenario(scenario, out_dir / name, algorithm=mpc)
         target = np.column_stack([read_column(run.trace_path, f"target_perceived_{c}") for c in CHANNELS])
         result[name] = run_objective(config, np.array(mpc.inputs), target)

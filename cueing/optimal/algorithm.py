@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cueing.interface import CueCommand, CueReference, PlatformFeedback, StepStatus
+from cueing.interface import AlgorithmContext, CueCommand, CueReference, PlatformFeedback, StepStatus
 from cueing.mpc.controller import qp_bounds
 from cueing.optimal.config import OptimalConfig
 from cueing.optimal.problem import SparseProblem, WindowPlan, delayed_reference
@@ -39,6 +39,17 @@ class OptimalCueing:
     workspace : ReferenceWorkspace
         The workspace in the reference point's coordinates (the MPC's).
     """
+
+    Config = OptimalConfig
+    """The settings table ``[algorithm.optimal]`` of a scenario (``[algorithm.optimal.mpc]``: the MPC)."""
+
+    @classmethod
+    def from_config(cls, config: OptimalConfig, context: AlgorithmContext) -> "OptimalCueing":
+        """The optimum for the testbench's workspace (the one the MPC would plan in)."""
+        if abs(config.control_period_s - context.control_period_s) > 1e-12:
+            raise ValueError(f"mpc.control_period_s ({config.control_period_s}) differs from the testbench's "
+                             f"({context.control_period_s})")
+        return cls(config, context.workspace)
 
     def __init__(self, config: OptimalConfig, workspace: ReferenceWorkspace) -> None:
         self.config = config

@@ -4,6 +4,9 @@
 runs each algorithm, and each variant (an MPC run with overrides, or ``NAME:FILE.toml``),
 into ``DIR/<name>/`` as a normal run, then writes ``DIR/report.md`` with its figures
 (:mod:`scenarios.outputs.report`) and ``DIR/compare.rrd``, one recording with all runs together.
+``cuebench compare RUN_DIR RUN_DIR ...`` writes the same report from finished runs (any
+algorithms, tunings or laps, as long as they share the target) without running anything
+(:func:`compare_runs`).
 Without a variant, the MPC also runs with a tuning that uses less tilt (``mpc-less-tilt``),
 as the paper's Fig. 7 does. The paper raised the weights on angular velocity; in this
 formulation the tilt rate is already held below 2.85 deg/s by a constraint, so rate
@@ -14,6 +17,8 @@ angles: four times heavier halves the tilt (43 % -> 24 %).
 
 from __future__ import annotations
 
+import json
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,12 +29,17 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from cueing.mpc.config import MpcConfig, MpcWeights
+from cueing.optimal.config import OptimalConfig
 from cueing.vestibular import CHANNELS
+from platform_model.limits import DOF_NAMES, TABLE_1
 from scenarios.config_io import apply_overrides, load_toml, to_dict
 from scenarios.errors import InputError
+from scenarios.outputs.metrics import metrics_from_dict
+from scenarios.outputs.recording import LIMIT_RGB, TARGET_COLOUR, run_colours
 from scenarios.outputs.report import write_report
 from scenarios.apps.run import RunResult, run_scenario
-from scenarios.scenario import ALGORITHMS, MpcSpec, OptimalSpec, Scenario, library, scenario_from_dict
+from scenarios.algorithms import settings_key, spec_class
+from scenarios.scenario import Scenario, run_name, scenario_from_dict, scenario_path
 from scenarios.outputs.trace import read_column
 
 TILT_WEIGHT_FACTOR = 4.0
@@ -64,29 +74,25 @@ class Comparison:
 
 
 def _scenario_data(name_or_path: str, lap: str | None, lap_format: str | None) -> tuple[dict[str, Any], str]:
-    shipped = library()
-    path = shipped.get(name_or_path, Path(name_or_path))
-    if not Path(path).exists():
-        raise InputError(f"no scenario '{name_or_path}'", fix=f"use a file, or one of: {', '.join(shipped)}")
+    path = scenario_path(name_or_path)
     data = load_toml(path)
     data.setdefault("name", Path(path).stem)
     if lap is not None:
         data["source"] = {"type": "lap", "path": lap, "format": lap_format or "csv"}
+        data["name"] = run_name(str(data["name"]), lap)
     return data, str(path)
 
 
 def _with_algorithm(data: dict[str, Any], kind: str, where: str) -> dict[str, Any]:
     """The scenario with its algorithm switched to ``kind``: its own algorithm when it is of
     that kind, else that kind's defaults planning the same reference point (a fair comparison)."""
-    if kind not in ALGORITHMS:
-        raise InputError(f"unknown algorithm '{kind}'", fix=f"use {', '.join(ALGORITHMS)}")
     current = scenario_from_dict(data, where).algorithm
-    if type(current) is ALGORITHMS[kind]:
+    if type(current) is spec_class(kind):
         chosen = current
-    elif kind == "optimal" and isinstance(current, MpcSpec):  # the optimum of the scenario's own MPC
-        chosen = OptimalSpec.of(current)
+    elif kind == "optimal" and current.kind == "mpc":  # the optimum of the scenario's own MPC (weights, limits)
+        chosen = spec_class(kind)(OptimalConfig(mpc=current.config), reference_point=current.reference_point)
     else:
-        chosen = ALGORITHMS[kind](reference_point=current.reference_point)
+        chosen = spec_class(kind)(reference_point=current.reference_point)
     return {**data, "algorithm": {"type": kind, **to_dict(chosen)}}
 
 
@@ -135,7 +141,8 @@ def compare(
     scenario : str
         Library name or TOML file; default the default lap.
     algorithms : list of str
-        ``mpc`` and/or ``washout``.
+        Algorithm types (``mpc``, ``washout``, ``package.module:Class``); each run is named
+        after its settings table (``mpc``, ``washout``, the class name).
     variants : list of str
         Extra MPC runs, ``NAME:KEY=VALUE,...`` or ``NAME:FILE.toml``. None or empty adds
         the built-in ``mpc-less-tilt`` variant.
@@ -159,7 +166,7 @@ def compare(
     algorithms = algorithms or ["mpc", "washout"]
     base, where = _scenario_data(scenario, lap, lap_format)
     base = apply_overrides(base, overrides or [])
-    runs: dict[str, dict[str, Any]] = {kind: _with_algorithm(base, kind, where) for kind in algorithms}
+    runs: dict[str, dict[str, Any]] = {settings_key(kind): _with_algorithm(base, kind, where) for kind in algorithms}
     for spec in variants or (["mpc-less-tilt:" + ",".join(LESS_TILT)] if "mpc" in algorithms else []):
         name, data = _variant(spec, base, where)
         runs[name] = data
@@ -175,27 +182,126 @@ def compare(
     for name, data in runs.items():
         built = scenario_from_dict({**data, "name": name}, where)
         results[name] = runner(built, out_dir / name, f"running {name}")
-    _combined_recording(out_dir / "compare.rrd", results)
+    _combined_recording(out_dir / "compare.rrd", results, base.get("name", scenario))
     path = write_report(out_dir, results, scenario_name=base.get("name", scenario))
     return Comparison(results, path)
 
 
-def _combined_recording(path: Path, results: dict[str, RunResult]) -> None:
-    """One recording with every run's perceived cues, surge and pitch, viewed together."""
+def load_run(folder: str | Path) -> RunResult:
+    """A finished run read back from its folder (``metrics.json`` and ``trace.parquet``)."""
+    folder = Path(folder)
+    path = folder / "metrics.json"
+    if not path.is_file() or not (folder / "trace.parquet").is_file():
+        raise InputError(f"{folder} is not a run folder (no metrics.json and trace.parquet)",
+                         fix="give folders written by cuebench run or cuebench compare")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        metrics = metrics_from_dict(data)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"cannot read the metrics ({exc!r})", source=str(path), fix="run it again") from None
+    wall = float(data.get("wall_time_s", math.nan))
+    return RunResult(folder, metrics, wall, metrics.duration_s, metrics.notes, data.get("phase_time_s", {}))
+
+
+def _source_label(source: dict[str, Any]) -> str:
+    """What a run replayed, from its scenario summary: the lap file's name, or the manoeuvre."""
+    if source.get("type") == "lap":
+        return Path(source["path"]).stem if source.get("path") else "the default lap"
+    return str(source.get("type", "runs"))
+
+
+def compare_runs(folders: list[str | Path], out_dir: Path = Path("runs/compare")) -> Comparison:
+    """The comparison report of finished runs, without running anything.
+
+    Parameters
+    ----------
+    folders : list of path
+        Run folders (``runs/<name>/``, or the per-run folders of an earlier comparison); the
+        folder names label the runs.
+    out_dir : pathlib.Path
+        Where ``report.md``, its figures and ``compare.rrd`` go.
+
+    Returns
+    -------
+    Comparison
+        The runs read back and the report path.
+
+    Raises
+    ------
+    InputError
+        A folder is not a run, two runs share a name, or the runs do not share the target.
+    """
+    results: dict[str, RunResult] = {}
+    for folder in folders:
+        result = load_run(folder)
+        name = Path(folder).resolve().name
+        if name in results:
+            raise InputError(f"two runs are named '{name}'", fix="rename or move one of the run folders")
+        results[name] = result
+    first_name, first = next(iter(results.items()))
+    target = {c: read_column(first.trace_path, f"target_perceived_{c}") for c in CHANNELS}
+    for name, result in list(results.items())[1:]:
+        for c in CHANNELS:
+            other = read_column(result.trace_path, f"target_perceived_{c}")
+            if len(other) != len(target[c]) or not np.allclose(other, target[c], atol=1e-9):
+                raise InputError(f"runs '{first_name}' and '{name}' have different targets ({c} differs)",
+                                 fix="compare runs of the same lap, scaling and duration")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    names = {r.metrics.scenario.get("name", "") for r in results.values()}
+    title = names.pop() if len(names) == 1 else _source_label(first.metrics.scenario.get("source", {}))
+    _combined_recording(out_dir / "compare.rrd", results, title)
+    path = write_report(out_dir, results, scenario_name=title)
+    return Comparison(results, path)
+
+
+COMPARED_DOFS = ("x", "y", "roll", "pitch", "yaw")
+"""The DOFs whose positions the combined recording shows, with their Table 1 limits."""
+
+
+def _combined_recording(path: Path, results: dict[str, RunResult], title: str) -> None:
+    """One recording with every run's perceived cues and DOF positions, each run in its own fixed colour.
+
+    The target is grey in every panel, each run has the colour :func:`run_colours` gives it,
+    and the Table 1 position limits are thin red lines named "Table 1 limit".
+    """
     rec = rr.RecordingStream("cuebench-compare", recording_id="compare", send_properties=False)
-    views = [rrb.TimeSeriesView(origin="/", contents=[f"/{c}/**"], name=f"perceived {c}") for c in CHANNELS[:2]]
-    views += [rrb.TimeSeriesView(origin="/", contents=["/x/**"], name="surge x [m]"), rrb.TimeSeriesView(origin="/", contents=["/pitch/**"], name="pitch [deg]")]
-    rec.save(str(path), default_blueprint=rrb.Blueprint(rrb.Vertical(*views)))
+    units = {c: "m/s^2" if c.startswith("f") else "rad/s" for c in CHANNELS}
+    dof_units = {d: "m" if d in ("x", "y", "z") else "deg" for d in DOF_NAMES}
+    views = [rrb.TimeSeriesView(origin=f"/{c}", name=f"perceived {c} [{units[c]}]") for c in CHANNELS]
+    views += [rrb.TimeSeriesView(origin=f"/{d}", name=f"{d} [{dof_units[d]}]") for d in COMPARED_DOFS]
+    rec.save(str(path), default_blueprint=rrb.Blueprint(rrb.Grid(*views)))
+    rec.send_recording_name(f"compare on {title}: {', '.join(results)}")
+    colours = run_colours(results)
+    for c in CHANNELS:
+        rec.log(f"/{c}/target", rr.SeriesLines(names="target (perceived)", colors=[TARGET_COLOUR]), static=True)
+    for d in COMPARED_DOFS:
+        for side in ("limit_low", "limit_high"):
+            style = rr.SeriesLines(names="Table 1 limit", colors=[LIMIT_RGB], widths=[0.75])
+            rec.log(f"/{d}/{side}", style, static=True)
+    for name in results:
+        for entity in (*CHANNELS, *COMPARED_DOFS):
+            rec.log(f"/{entity}/{name}", rr.SeriesLines(names=name, colors=[colours[name]]), static=True)
     first = next(iter(results.values()))
     time = read_column(first.trace_path, "time_s")
     index = [rr.TimeColumn("time", duration=time)]
+
+    def send(entity: str, t: list, values: np.ndarray) -> None:
+        rec.send_columns(entity, indexes=t, columns=rr.Scalars.columns(scalars=values))
+
     for c in CHANNELS:
-        rec.send_columns(f"/{c}/target", indexes=index, columns=rr.Scalars.columns(scalars=read_column(first.trace_path, f"target_perceived_{c}")))
+        send(f"/{c}/target", index, read_column(first.trace_path, f"target_perceived_{c}"))
+    ends = [rr.TimeColumn("time", duration=np.array([time[0], time[-1]]))]
+    for d in COMPARED_DOFS:
+        bound = TABLE_1.dof(d).position * (1.0 if dof_units[d] == "m" else np.degrees(1.0))
+        send(f"/{d}/limit_low", ends, np.full(2, -bound))
+        send(f"/{d}/limit_high", ends, np.full(2, bound))
     for name, result in results.items():
         t = [rr.TimeColumn("time", duration=read_column(result.trace_path, "time_s"))]
         for c in CHANNELS:
-            rec.send_columns(f"/{c}/{name}", indexes=t, columns=rr.Scalars.columns(scalars=read_column(result.trace_path, f"platform_perceived_{c}")))
-        rec.send_columns(f"/x/{name}", indexes=t, columns=rr.Scalars.columns(scalars=read_column(result.trace_path, "pos_x")))
-        rec.send_columns(f"/pitch/{name}", indexes=t, columns=rr.Scalars.columns(scalars=np.degrees(read_column(result.trace_path, "pos_pitch"))))
+            send(f"/{c}/{name}", t, read_column(result.trace_path, f"platform_perceived_{c}"))
+        for d in COMPARED_DOFS:
+            values = read_column(result.trace_path, f"pos_{d}")
+            send(f"/{d}/{name}", t, values if dof_units[d] == "m" else np.degrees(values))
     rec.flush()
     rec.disconnect()

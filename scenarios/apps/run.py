@@ -172,7 +172,8 @@ def run_scenario(
         notes=notes,
         scenario=scenario.summary(),
     )
-    (out / "metrics.json").write_text(json.dumps(asdict(metrics), indent=2), encoding="utf-8")
+    timing = {"wall_time_s": drive.wall_s, "phase_time_s": drive.phase_time_s}  # read back by compare RUN_DIR ...
+    (out / "metrics.json").write_text(json.dumps({**asdict(metrics), **timing}, indent=2), encoding="utf-8")
     if drive.error is not None:
         raise drive.error
     return RunResult(out, metrics, drive.wall_s, rows * loop.control_period_s, notes, drive.phase_time_s)

@@ -98,6 +98,12 @@ def second_model_metrics(
     }
 
 
+def false_cues_from_dict(data: dict) -> dict[str, ChannelFalseCues]:
+    """The false cues of a ``metrics.json`` (``false_cues``, as :func:`false_cue_metrics` wrote them)."""
+    kinds = ("wrong_sign", "spurious", "missing")
+    return {c: ChannelFalseCues(v["threshold"], *(CueEvents(**v[k]) for k in kinds)) for c, v in data.items()}
+
+
 def totals(false_cues: dict[str, ChannelFalseCues]) -> dict[str, float]:
     """Summed times [s]: wrong-sign cues (all channels), rotation leaks (rotational spurious), missing cues."""
     return {

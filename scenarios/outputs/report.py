@@ -4,11 +4,16 @@
   per DOF the peak use of the Table 1 position, velocity and acceleration limits with the
   violations measured in the plant and the envelope's clamps; tilt rate; solver time.
 - Fig. 5: perceived longitudinal specific force (target vs. platform), surge displacement
-  and pitch angle, per run, over the first minute (the paper's tracking figure).
+  and pitch angle, per run, over the whole run (the paper's tracking figure); the same for
+  the lateral channel (f_y with sway and roll) and the yaw channel (w_z with yaw), the tilt
+  rate against its threshold and the six DOFs' use of Table 1 (:mod:`scenarios.outputs.figures`).
 - Fig. 6: frequency content (Welch power spectral density) of the two contributions to
   the platform's perceived longitudinal specific force: pitch (tilt, ``-g sin(pitch)``) and
   translation (the rest of the eye-point accelerometer's x reading), each perceived.
 - Fig. 7: the MPC runs with different tunings: perceived tracking and pitch angle.
+
+Frequency axes show 0.01-10 Hz (below, the lap's length; above, the servos) and six
+decades below the largest power.
 """
 
 from __future__ import annotations
@@ -24,7 +29,9 @@ from scipy import signal  # noqa: E402
 
 from cueing.vestibular import CHANNELS, REST_STIMULUS, perceive  # noqa: E402
 from platform_model.constants import GRAVITY  # noqa: E402
-from platform_model.limits import DOF_NAMES  # noqa: E402
+from platform_model.limits import DOF_NAMES, TABLE_1  # noqa: E402
+from scenarios.outputs.figures import LIMIT_STYLE, channel_figure, tilt_rate_figure, workspace_figure  # noqa: E402
+from scenarios.outputs.metrics import scaling_text  # noqa: E402
 from scenarios.outputs.cue_error import relative_to_optimum  # noqa: E402
 from scenarios.outputs.result import RunResult  # noqa: E402
 from scenarios.outputs.trace import read_column  # noqa: E402
@@ -34,12 +41,14 @@ def _col(result: RunResult, name: str) -> np.ndarray:
     return read_column(result.trace_path, name)
 
 
-def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float]]]:
-    """The table rows: (metric name, one number per run); every number finite."""
-    rows: list[tuple[str, list[float]]] = []
+def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float | None]]]:
+    """The table rows: (metric name, one number per run); every number finite, ``None`` for an idle channel."""
+    rows: list[tuple[str, list[float | None]]] = []
     ms = {name: r.metrics for name, r in results.items()}
     for c in CHANNELS:
         rows.append((f"{c} correlation [-]", [m.channels[c].correlation for m in ms.values()]))
+        rows.append((f"{c} gain [-]", [m.channels[c].gain for m in ms.values()]))
+        rows.append((f"{c} normalised error [-]", [m.channels[c].normalised_error for m in ms.values()]))
         rows.append((f"{c} RMSE [{'m/s^2' if c.startswith('f') else 'rad/s'}]", [m.channels[c].rmse for m in ms.values()]))
         rows.append((f"{c} lag [s]", [m.channels[c].lag_s for m in ms.values()]))
     for d in DOF_NAMES:
@@ -57,43 +66,19 @@ def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float]]]
     ratios = relative_to_optimum(results)
     if ratios is not None:
         rows.insert(0, ("cue error / optimum's [-]", list(ratios.values())))
-    rows.append(("time above 3 deg/s tilt rate [s]", [m.time_above_tilt_threshold_s for m in ms.values()]))
+    threshold = next(iter(ms.values())).tilt_rate_threshold_deg_s
+    rows.append((f"time above the {threshold:g} deg/s tilt-rate threshold [s]",
+                 [m.time_above_tilt_threshold_s for m in ms.values()]))
     rows.append(("solve time median [ms]", [1e3 * m.solver.median_s for m in ms.values()]))
     rows.append(("solve time p99 [ms]", [1e3 * m.solver.p99_s for m in ms.values()]))
     rows.append(("solve time max [ms]", [1e3 * m.solver.max_s for m in ms.values()]))
     return rows
 
 
-WINDOW_S = 60.0
-"""Time-series figures show the first minute, so the events stay readable."""
-
-
-def _window(result: RunResult, name: str) -> np.ndarray:
-    values = _col(result, name)
-    return values[: int(round(WINDOW_S / 0.01))]
-
-
-def _figure5(results: dict[str, RunResult], path: Path) -> None:
-    fig, axes = plt.subplots(3, len(results), figsize=(5.5 * len(results), 8), sharex=True, squeeze=False)
-    for col, (name, result) in enumerate(results.items()):
-        t = _window(result, "time_s")
-        ax = axes[:, col]
-        ax[0].plot(t, _window(result, "target_perceived_f_x"), label="target (perceived)")
-        ax[0].plot(t, _window(result, "platform_perceived_f_x"), label="platform (perceived)")
-        ax[0].set_title(f"{name}: r = {result.metrics.channels['f_x'].correlation:.3f}")
-        ax[0].set_ylabel("perceived f_x [m/s^2]")
-        ax[0].legend(loc="upper right", fontsize=8)
-        ax[1].plot(t, _window(result, "pos_x"), color="tab:green")
-        ax[1].axhline(0.5, color="tab:red", lw=0.8)
-        ax[1].axhline(-0.5, color="tab:red", lw=0.8)
-        ax[1].set_ylabel("surge x [m]")
-        ax[2].plot(t, np.degrees(_window(result, "pos_pitch")), color="tab:purple")
-        ax[2].set_ylabel("pitch [deg]")
-        ax[2].set_xlabel("time [s]")
-    fig.suptitle("Fig. 5: perceived longitudinal tracking, surge displacement and pitch (tilt)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+def _cell(value: float | None) -> str:
+    if value is None:
+        return "n/a"
+    return f"{value:.3f}" if abs(value) < 1000 else f"{value:.0f}"
 
 
 def tilt_and_translation(result: RunResult, control_period_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -108,15 +93,31 @@ def tilt_and_translation(result: RunResult, control_period_s: float) -> tuple[np
     return parts[0], parts[1]
 
 
+PSD_BAND_HZ = (0.01, 10.0)
+"""Frequency axis of the spectra [Hz]."""
+
+PSD_DECADES = 6
+"""Dynamic range of the spectra's power axis, in decades below the largest power [-]."""
+
+PSD_SEGMENT = 8192
+"""Welch segment length [samples]: 82 s at 100 Hz, a resolution of 0.012 Hz."""
+
+
 def _figure6(results: dict[str, RunResult], path: Path, control_period_s: float) -> None:
     fig, axes = plt.subplots(1, len(results), figsize=(5.5 * len(results), 4), sharey=True, squeeze=False)
     for ax, (name, result) in zip(axes[0], results.items()):
         tilt, translation = tilt_and_translation(result, control_period_s)
         target = _col(result, "target_perceived_f_x")
-        segment = min(4096, len(target))
+        segment = min(PSD_SEGMENT, len(target))
+        peak = 0.0
         for data, label in ((target, "target"), (tilt, "pitch (tilt)"), (translation, "longitudinal (translation)")):
             freq, power = signal.welch(data - data.mean(), fs=1.0 / control_period_s, nperseg=segment)
+            shown = (freq >= PSD_BAND_HZ[0]) & (freq <= PSD_BAND_HZ[1])
+            peak = max(peak, float(power[shown].max(initial=0.0)))
             ax.loglog(freq[1:], power[1:], label=label)
+        ax.set_xlim(*PSD_BAND_HZ)
+        if peak > 0:
+            ax.set_ylim(peak * 10.0**-PSD_DECADES, peak * 3)
         ax.set_title(name)
         ax.set_xlabel("frequency [Hz]")
         ax.grid(True, which="both", alpha=0.3)
@@ -129,18 +130,20 @@ def _figure6(results: dict[str, RunResult], path: Path, control_period_s: float)
 
 
 def _figure7(results: dict[str, RunResult], path: Path) -> None:
-    fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(12, 6), sharex=True)
     first = next(iter(results.values()))
-    t = _window(first, "time_s")
-    axes[0].plot(t, _window(first, "target_perceived_f_x"), color="black", lw=1.0, label="target (perceived)")
+    t = _col(first, "time_s")
+    axes[0].plot(t, _col(first, "target_perceived_f_x"), color="0.35", lw=1.0, label="target (perceived)")
     for name, result in results.items():
-        axes[0].plot(_window(result, "time_s"), _window(result, "platform_perceived_f_x"), label=name)
-        axes[1].plot(_window(result, "time_s"), np.degrees(_window(result, "pos_pitch")), label=name)
+        axes[0].plot(_col(result, "time_s"), _col(result, "platform_perceived_f_x"), lw=0.9, label=name)
+        axes[1].plot(_col(result, "time_s"), np.degrees(_col(result, "pos_pitch")), lw=0.9, label=name)
+    for sign in (1, -1):
+        axes[1].axhline(sign * np.degrees(TABLE_1.pitch.position), **LIMIT_STYLE)
     axes[0].set_ylabel("perceived f_x [m/s^2]")
     axes[1].set_ylabel("pitch [deg]")
     axes[1].set_xlabel("time [s]")
     axes[0].legend(fontsize=8)
-    fig.suptitle("Fig. 7: two MPC tunings, with different use of the platform")
+    fig.suptitle(f"Fig. 7: MPC tunings, with different use of the platform (whole run, 0-{t[-1]:.0f} s)")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -151,10 +154,16 @@ def write_report(
 ) -> Path:
     """Write ``report.md`` and its figures into ``out_dir``; return the report's path."""
     out_dir = Path(out_dir)
-    _figure5(results, out_dir / "fig5_tracking.png")
+    channel_figure(results, out_dir / "fig5_tracking.png", "f_x", ("x", "pitch"),
+                   "Fig. 5: perceived longitudinal tracking, surge and pitch (tilt)")
+    channel_figure(results, out_dir / "lateral.png", "f_y", ("y", "roll"),
+                   "Perceived lateral tracking, sway and roll (tilt)")
+    channel_figure(results, out_dir / "yaw.png", "w_z", ("yaw",), "Perceived yaw rate and yaw")
+    tilt_rate_figure(results, out_dir / "tilt_rate.png")
+    workspace_figure(results, out_dir / "workspace.png")
     _figure6(results, out_dir / "fig6_frequency.png", control_period_s)
     mpc_runs = {name: r for name, r in results.items() if r.metrics.scenario.get("algorithm", {}).get("type") == "mpc"}
-    figures = ["fig5_tracking.png", "fig6_frequency.png"]
+    figures = ["fig5_tracking.png", "lateral.png", "yaw.png", "tilt_rate.png", "workspace.png", "fig6_frequency.png"]
     if len(mpc_runs) >= 2:
         _figure7(mpc_runs, out_dir / "fig7_tunings.png")
         figures.append("fig7_tunings.png")
@@ -169,7 +178,8 @@ def write_report(
         "|---|" + "---|" * len(names),
     ]
     for label, values in metrics_rows(results):
-        lines.append(f"| {label} | " + " | ".join(f"{v:.3f}" if abs(v) < 1000 else f"{v:.0f}" for v in values) + " |")
+        lines.append(f"| {label} | " + " | ".join(_cell(v) for v in values) + " |")
+    lines += ["", *sorted({scaling_text(r.metrics) for r in results.values()})]
     lines += ["", "Runs: " + ", ".join(f"`{name}/`" for name in names) + " (each with `run.rrd`, `trace.parquet`, `metrics.json`); all together: `compare.rrd`.", ""]
     lines += [f"![{figure}]({figure})" for figure in figures]
     path = out_dir / "report.md"

@@ -14,7 +14,8 @@ from scenarios.loop import build_loop
 from scenarios.outputs.freqresp import response
 from scenarios.outputs.metrics import correlation
 from scenarios.outputs.trace import read_column
-from scenarios.scenario import MpcSpec, OptimalSpec, load_scenario, scenario_from_dict
+from scenarios.algorithms import AlgorithmSpec
+from scenarios.scenario import load_scenario, scenario_from_dict
 
 
 def _built(scenario, spec):
@@ -34,7 +35,7 @@ def test_slow_sine_is_reproduced(tmp_path):
                                    "output": {"record": False}})
     light = MpcWeights(position=(1e-3,) * 6, velocity=(1e-3,) * 3, input=(1e-4,) * 6)
     config = OptimalConfig(mpc=MpcConfig(weights=light))
-    result = run_scenario(scenario, tmp_path, algorithm=_built(scenario, OptimalSpec(config)))
+    result = run_scenario(scenario, tmp_path, algorithm=_built(scenario, AlgorithmSpec.of("optimal", config)))
     time = read_column(result.trace_path, "time_s")
     settled = time > 8.0
     target = read_column(result.trace_path, "target_perceived_f_y")[settled]
@@ -49,7 +50,7 @@ def test_optimum_objective_is_below_the_mpc_and_preview_mpc(tmp_path):
     """On a segment of the default lap (the full lap is measured by tools/bench_optimal.py)."""
     scenario = load_scenario("lap-optimal", ["duration_s=20", "output.record=false"])
     config = MpcConfig()
-    optimum = _built(scenario, OptimalSpec(OptimalConfig(mpc=config)))
+    optimum = _built(scenario, AlgorithmSpec.of("optimal", OptimalConfig(mpc=config)))
     result = run_scenario(scenario, tmp_path / "optimal", algorithm=optimum)
     assert result.metrics.total_violations == 0
     assert sum(d.envelope_interventions for d in result.metrics.dofs.values()) == 0
@@ -57,7 +58,7 @@ def test_optimum_objective_is_below_the_mpc_and_preview_mpc(tmp_path):
     target = _perceived(result.trace_path, "target_perceived_")
     assert plan.objective == pytest.approx(run_objective(config, plan.inputs, target), rel=1e-9)
     for preview in (False, True):
-        mpc = InputRecorder(_built(scenario, MpcSpec(replace(config, preview=preview))))
+        mpc = InputRecorder(_built(scenario, AlgorithmSpec.of("mpc", replace(config, preview=preview))))
         run = run_scenario(scenario, tmp_path / f"mpc-{preview}", algorithm=mpc)
         value = run_objective(config, np.array(mpc.inputs), _perceived(run.trace_path, "target_perceived_"))
         assert plan.objective <= value
@@ -66,8 +67,8 @@ def test_optimum_objective_is_below_the_mpc_and_preview_mpc(tmp_path):
 def test_windows_with_overlap_cost_little(tmp_path):
     """Three overlapping windows against one QP over the same 30 s: the seams cost < 2 % of J."""
     scenario = load_scenario("lap-optimal", ["duration_s=30", "output.record=false"])
-    whole = _built(scenario, OptimalSpec(OptimalConfig()))
-    windowed = _built(scenario, OptimalSpec(OptimalConfig(window_s=15.0, overlap_s=5.0)))
+    whole = _built(scenario, AlgorithmSpec.of("optimal"))
+    windowed = _built(scenario, AlgorithmSpec.of("optimal", OptimalConfig(window_s=15.0, overlap_s=5.0)))
     run_scenario(scenario, tmp_path / "whole", algorithm=whole)
     result = run_scenario(scenario, tmp_path / "windowed", algorithm=windowed)
     assert len(windowed.plans) == 3 and result.metrics.total_violations == 0
@@ -86,6 +87,6 @@ def test_bad_optimal_config_rejected(kwargs):
 def test_compare_gives_the_optimum_the_scenarios_mpc():
     from scenarios.apps.compare import _with_algorithm
 
-    data = {"source": {"type": "lap"}, "algorithm": {"type": "mpc", "backend": "piqp", "mpc": {"limit_margin": 0.9}}}
+    data = {"source": {"type": "lap"}, "algorithm": {"type": "mpc", "mpc": {"limit_margin": 0.9}}}
     scenario = scenario_from_dict(_with_algorithm(data, "optimal", "test"))
-    assert isinstance(scenario.algorithm, OptimalSpec) and scenario.algorithm.config.mpc.limit_margin == 0.9
+    assert scenario.algorithm.kind == "optimal" and scenario.algorithm.config.mpc.limit_margin == 0.9

@@ -2,9 +2,12 @@ import numpy as np
 import pytest
 
 from cueing.mpc.config import MpcConfig
+from cueing.mpc.controller import MpcCueing
+from cueing.washout import ClassicalWashout
 from scenarios.config_io import apply_overrides, from_dict, parse_value, to_dict
 from scenarios.errors import InputError
-from scenarios.scenario import ALGORITHMS, MpcSpec, WashoutSpec, library, load_scenario, scenario_from_dict
+from scenarios.algorithms import registered
+from scenarios.scenario import library, load_scenario, scenario_from_dict
 from scenarios.sources.lap import LapFile
 from scenarios.sources.synthetic import Braking
 
@@ -42,10 +45,10 @@ def test_every_shipped_scenario_loads():
 
 def test_scenario_types_and_overrides():
     lap = load_scenario("lap", ["algorithm.mpc.preview=true", "duration_s=10"])
-    assert isinstance(lap.source, LapFile) and isinstance(lap.algorithm, MpcSpec)
-    assert lap.algorithm.mpc.preview and lap.duration_s == 10.0
+    assert isinstance(lap.source, LapFile) and lap.algorithm.cls is MpcCueing
+    assert lap.algorithm.mpc.preview and lap.algorithm.config is lap.algorithm.mpc and lap.duration_s == 10.0
     assert isinstance(load_scenario("braking").source, Braking)
-    assert isinstance(load_scenario("lap-washout").algorithm, WashoutSpec)
+    assert load_scenario("lap-washout").algorithm.cls is ClassicalWashout
     other = load_scenario("lap", lap="some.csv", lap_format="forza")
     assert other.source == LapFile(path="some.csv", format="forza")
 
@@ -63,12 +66,23 @@ def test_bad_scenarios_are_explained():
         scenario_from_dict({"source": {"type": "lap"}, "algorithm": {"reference_point": "nose"}})
 
 
+def test_a_partial_nested_table_keeps_the_rest_of_the_default_it_replaces():
+    from cueing.washout import WashoutConfig
+
+    tuned = WashoutConfig().tilt_roll  # the shipped tilt_roll channel: 14 deg, not the class's 11 deg
+    washout = load_scenario("lap-washout", ["algorithm.washout.tilt_roll.natural_frequency_rad_s=2.0"]).algorithm.config
+    assert washout.tilt_roll.natural_frequency_rad_s == 2.0
+    assert washout.tilt_roll.angle_limit_deg == tuned.angle_limit_deg == 14.0
+    assert washout.surge == WashoutConfig().surge
+
+
 def test_every_shipped_scenario_round_trips_through_its_summary():
     for name in library():
         scenario = load_scenario(name)
         data = scenario.summary()
+        assert data["algorithm"].pop("class").startswith("cueing.")  # what ran, not a key a file gives
         data["algorithm"].pop("backend_used", None)
-        assert data["source"]["type"] and data["algorithm"]["type"] in ALGORITHMS
+        assert data["source"]["type"] and data["algorithm"]["type"] in registered()
         assert scenario_from_dict(data, name) == scenario, name
 
 
