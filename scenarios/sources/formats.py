@@ -17,13 +17,14 @@ import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
 from scenarios.errors import InputError
 from scenarios.sources import validation
 from scenarios.sources.motion import VehicleMotion, level_road_specific_force
-from scenarios.sources.table import Table, read_table
+from scenarios.sources.table import read_table
 
 UNITS: dict[str, float] = {
     "m/s^2": 1.0,
@@ -39,6 +40,18 @@ UNITS: dict[str, float] = {
     "km/h": 1.0 / 3.6,
 }
 """Units a column map may name, and their factor to SI."""
+
+
+class Columns(Protocol):
+    """Named columns of numbers: a CSV :class:`~scenarios.sources.table.Table`, or decoded packets."""
+
+    def has(self, name: str) -> bool:
+        """Whether column ``name`` exists."""
+        ...
+
+    def numbers(self, name: str) -> np.ndarray:
+        """Column ``name`` as floats, (n,)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -74,7 +87,7 @@ class Channel:
         if self.sign not in (1.0, -1.0):
             raise InputError(f"sign must be +1 or -1, got {self.sign}")
 
-    def values(self, table: Table, n: int) -> np.ndarray:
+    def values(self, table: Columns, n: int) -> np.ndarray:
         """The channel in SI units, (n,)."""
         if self.column is None:
             return np.zeros(n)
@@ -82,6 +95,12 @@ class Channel:
         if self.times is not None:
             out = out * UNITS[self.times_unit] * table.numbers(self.times)
         return out
+
+    def raw(self, values: np.ndarray) -> np.ndarray:
+        """The column's own numbers for SI ``values`` (the inverse of :meth:`values`), (n,)."""
+        if self.times is not None:
+            raise InputError(f"channel '{self.column}' is a product of two columns and cannot be inverted")
+        return np.asarray(values, dtype=float) / (self.sign * UNITS[self.unit])
 
 
 def _acc(column: str | None, sign: float = 1.0, unit: str = "m/s^2", times: str | None = None) -> Channel:
@@ -153,6 +172,63 @@ class ColumnMap:
             else:
                 kwargs[key] = value
         return replace(cls(name=Path(path).stem), **kwargs)
+
+    def channels(self, columns: Columns, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Acceleration (or specific force) and angular velocity, ISO 8855 and SI, (n, 3) each."""
+        acc = np.column_stack([getattr(self, c).values(columns, n) for c in ("a_x", "a_y", "a_z")])
+        rates = np.column_stack([getattr(self, c).values(columns, n) for c in ("w_x", "w_y", "w_z")])
+        return acc, rates
+
+    def specific_force(
+        self, columns: Columns, n: int, acceleration: np.ndarray, keep: slice = slice(None)
+    ) -> np.ndarray:
+        """Specific force from :meth:`channels`' acceleration (rows ``keep`` of the ``n``), (m, 3) [m/s^2].
+
+        Accelerations without gravity get it back through the attitude columns when present
+        (:func:`~scenarios.sources.motion.level_road_specific_force`).
+        """
+        if self.gravity_included:
+            return acceleration
+        attitude = [
+            channel.values(columns, n)[keep] if channel is not None and columns.has(channel.column or "") else None
+            for channel in (self.roll, self.pitch)
+        ]
+        return level_road_specific_force(acceleration, *attitude)
+
+    def columns_for(
+        self, time_s: np.ndarray, specific_force: np.ndarray, angular_velocity: np.ndarray
+    ) -> dict[str, np.ndarray]:
+        """The raw columns that :meth:`channels` and :meth:`specific_force` read back as this motion.
+
+        The inverse of the mapping, for writing data in this format (packets of a replayed
+        lap): the attitude columns are written level (0), so the acceleration carries all of
+        ``f - g``. Channels without a column are dropped.
+
+        Parameters
+        ----------
+        time_s : numpy.ndarray
+            Times, (n,) [s].
+        specific_force, angular_velocity : numpy.ndarray
+            The motion, (n, 3) each, ISO 8855 [m/s^2, rad/s].
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            Column name to its values in the column's own unit and sign.
+        """
+        acceleration = np.asarray(specific_force, dtype=float)
+        out = {self.time: np.asarray(time_s, dtype=float) / UNITS[self.time_unit]}
+        if not self.gravity_included:
+            acceleration = acceleration - level_road_specific_force(np.zeros_like(acceleration))
+            for channel in (self.roll, self.pitch):
+                if channel is not None and channel.column is not None:
+                    out[channel.column] = np.zeros(len(acceleration))
+        values = np.hstack([acceleration, np.asarray(angular_velocity, dtype=float)])
+        for i, name in enumerate(("a_x", "a_y", "a_z", "w_x", "w_y", "w_z")):
+            channel = getattr(self, name)
+            if channel.column is not None:
+                out[channel.column] = channel.raw(values[:, i])
+        return out
 
 
 GENERIC = ColumnMap()
@@ -266,24 +342,16 @@ def read_lap(path: str | Path, column_map: ColumnMap = GENERIC) -> ImportedLap:
     lines = lines[keep]
     notes += validation.check_time(time, source, column_map.time, lines)
 
-    n_all = len(table.rows)
-    acc = np.column_stack([getattr(column_map, c).values(table, n_all)[keep] for c in ("a_x", "a_y", "a_z")])
-    rates = np.column_stack([getattr(column_map, c).values(table, n_all)[keep] for c in ("w_x", "w_y", "w_z")])
+    acc, rates = column_map.channels(table, len(table.rows))
+    acc, rates = acc[keep], rates[keep]
     for i, c in enumerate(("a_x", "a_y", "a_z")):
         validation.check_acceleration(acc[:, i], source, getattr(column_map, c).column or c, lines)
     for i, c in enumerate(("w_x", "w_y", "w_z")):
         validation.check_angular_velocity(rates[:, i], source, getattr(column_map, c).column or c, lines)
 
-    if column_map.gravity_included:
-        if column_map.a_z.unit == "m/s^2":
-            validation.check_gravity_axis(acc[:, 2], source, column_map.a_z.column or "a_z")
-        specific_force = acc
-    else:
-        attitude = [
-            channel.values(table, n_all)[keep] if channel is not None and table.has(channel.column or "") else None
-            for channel in (column_map.roll, column_map.pitch)
-        ]
-        specific_force = level_road_specific_force(acc, *attitude)
+    if column_map.gravity_included and column_map.a_z.unit == "m/s^2":
+        validation.check_gravity_axis(acc[:, 2], source, column_map.a_z.column or "a_z")
+    specific_force = column_map.specific_force(table, len(table.rows), acc, keep)
     if column_map.a_x.unit == "m/s^2":
         notes += validation.small_acceleration_note(acc[:, 0], acc[:, 1], source)
     motion = VehicleMotion(time - time[0], specific_force, rates, Path(source).name)

@@ -158,3 +158,22 @@ def check_motion(time_s: np.ndarray, specific_force: np.ndarray, angular_velocit
         k = int(np.argmax(np.abs(angular_velocity[:, i])))
         if abs(angular_velocity[k, i]) > MAX_ANGULAR_VELOCITY:
             raise InputError(f"angular velocity w_{axis} of {angular_velocity[k, i]:.1f} rad/s at t = {time_s[k]:.2f} s is beyond any car body", source=source, fix="lower the amplitude (10 rad/s at most)")
+
+
+def plausible(specific_force: np.ndarray, angular_velocity: np.ndarray) -> np.ndarray:
+    """Which samples are finite and inside the bounds of :func:`check_motion` (for live packets).
+
+    Parameters
+    ----------
+    specific_force, angular_velocity : numpy.ndarray
+        (N, 3) each [m/s^2, rad/s], specific force with gravity.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) bool: True where every channel is finite, ``|f - (0, 0, 9.81)|`` is within
+        :data:`MAX_ACCELERATION` per axis and ``|w|`` within :data:`MAX_ANGULAR_VELOCITY`.
+    """
+    relative = np.abs(np.asarray(specific_force, dtype=float) - np.array([0.0, 0.0, 9.81]))
+    rates = np.abs(np.asarray(angular_velocity, dtype=float))
+    return (relative <= MAX_ACCELERATION).all(axis=1) & (rates <= MAX_ANGULAR_VELOCITY).all(axis=1)

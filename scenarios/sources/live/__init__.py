@@ -1,0 +1,1 @@
+"""Live vehicle sources: telemetry packets over UDP, their validation, and the causal target."""
