@@ -100,6 +100,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return bench_main(args)
 
 
+def _cmd_replay_udp(args: argparse.Namespace) -> int:
+    from scenarios.apps.replay_udp import main as replay_main
+
+    return replay_main(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
     parser = argparse.ArgumentParser(prog="cuebench", description="Virtual motion-platform testbench for motion cueing.")
@@ -133,6 +139,12 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--dump-qp", metavar="FILE.npz", help="write the QPs of a default-lap run for other solvers")
     bench.add_argument("--quick", action="store_true", help="shorter runs (a smoke test, not a measurement)")
     bench.set_defaults(handler=_cmd_bench)
+
+    from scenarios.apps.replay_udp import add_arguments as replay_arguments
+
+    replay_udp = sub.add_parser("replay-udp", help="send a lap file as telemetry packets in real time (UDP)")
+    replay_arguments(replay_udp)
+    replay_udp.set_defaults(handler=_cmd_replay_udp)
     return parser
 
 

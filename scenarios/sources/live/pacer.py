@@ -74,7 +74,7 @@ class Pacer:
         self,
         period_s: float,
         late_s: float = 1e-3,
-        spin_s: float = 2e-4,
+        spin_s: float = 0.0,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
