@@ -100,6 +100,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return bench_main(args)
 
 
+def _cmd_live(args: argparse.Namespace) -> int:
+    from scenarios.apps.live import main as live_main
+
+    return live_main(args)
+
+
 def _cmd_replay_udp(args: argparse.Namespace) -> int:
     from scenarios.apps.replay_udp import main as replay_main
 
@@ -140,7 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="shorter runs (a smoke test, not a measurement)")
     bench.set_defaults(handler=_cmd_bench)
 
+    from scenarios.apps.live import add_arguments as live_arguments
     from scenarios.apps.replay_udp import add_arguments as replay_arguments
+
+    live = sub.add_parser("live", help="cue telemetry packets (UDP) in real time; watch the platform live")
+    live_arguments(live)
+    live.set_defaults(handler=_cmd_live)
 
     replay_udp = sub.add_parser("replay-udp", help="send a lap file as telemetry packets in real time (UDP)")
     replay_arguments(replay_udp)

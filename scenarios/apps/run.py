@@ -85,17 +85,34 @@ class RunResult:
         return self.simulated_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
 
 
-class _Outputs:
-    """The trace (always) and the recording (when the scenario records), fed step by step."""
+class RunOutputs:
+    """The trace (always) and the recording (when the scenario records, or to a viewer), fed step by step.
 
-    def __init__(self, out: Path, scenario: Scenario, loop: ClosedLoop, chunk_rows: int) -> None:
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output folder.
+    scenario : Scenario
+        The scenario run (its summary goes into the trace's metadata).
+    loop : ClosedLoop
+        The loop watched.
+    chunk_rows : int
+        Steps per trace and recording chunk.
+    viewer : str, optional
+        Also stream the recording to the rerun viewer at this URL (live mode).
+    """
+
+    def __init__(
+        self, out: Path, scenario: Scenario, loop: ClosedLoop, chunk_rows: int, viewer: str | None = None
+    ) -> None:
         self.plant = plant = loop.plant
         self.chunk_rows = chunk_rows
         self.perception = StreamingPerception(loop.period_s, VestibularParameters())
         self.recording = None
-        if scenario.record:
+        if scenario.record or viewer is not None:
             ranges = plant.model.actuator_ctrlrange[[plant.model.actuator(a).id for a in ACTUATORS]]
-            self.recording = RunRecording(out / "run.rrd", plant.model, plant.limits, ranges, scenario.name)
+            path = out / "run.rrd" if scenario.record else None
+            self.recording = RunRecording(path, plant.model, plant.limits, ranges, scenario.name, viewer)
             self.bodies = np.empty((chunk_rows, len(MOVING_BODIES), 7))
             self.legs = np.empty((chunk_rows, 3, 2, 3))
         metadata = {"scenario": json.dumps(scenario.summary())}
@@ -137,7 +154,7 @@ class _Drive:
     phase_time_s: dict[str, float]
 
 
-def _drive(loop: ClosedLoop, outputs: _Outputs, progress: Callable[[int, int], None] | None) -> _Drive:
+def _drive(loop: ClosedLoop, outputs: RunOutputs, progress: Callable[[int, int], None] | None) -> _Drive:
     """Run the loop to its end with the outputs on it; keep what an interruption leaves."""
     steps = loop.steps
     totals = [0.0] * len(PHASES)
@@ -200,7 +217,7 @@ def run_scenario(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     loop = build_loop(scenario, algorithm)
-    outputs = _Outputs(out, scenario, loop, chunk_rows)
+    outputs = RunOutputs(out, scenario, loop, chunk_rows)
     drive = _drive(loop, outputs, progress)
     rows = outputs.trace.rows_written
     if progress is not None:

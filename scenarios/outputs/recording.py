@@ -94,11 +94,26 @@ class RunRecording:
         Actuator ranges, (6, 2), in the actuators' units.
     recording_id : str
         Identifier of the recording (the run's name).
+    viewer : str, optional
+        Also stream to the rerun viewer at this URL (``rerun+http://HOST:PORT/proxy``; live
+        mode); ``path`` may then be None for no file.
     """
 
-    def __init__(self, path: Path, model: mujoco.MjModel, limits: WorkspaceLimits, stroke_range: np.ndarray, recording_id: str) -> None:
+    def __init__(
+        self,
+        path: Path | None,
+        model: mujoco.MjModel,
+        limits: WorkspaceLimits,
+        stroke_range: np.ndarray,
+        recording_id: str,
+        viewer: str | None = None,
+    ) -> None:
         self._rec = rr.RecordingStream("cuebench", recording_id=recording_id, send_properties=False)
-        self._rec.save(str(path), default_blueprint=blueprint())
+        if viewer is None:
+            self._rec.save(str(path), default_blueprint=blueprint())
+        else:
+            sinks = ([rr.FileSink(str(path))] if path is not None else []) + [rr.GrpcSink(viewer)]
+            self._rec.set_sinks(*sinks, default_blueprint=blueprint())
         self._limits = limits
         self._strokes = stroke_range
         self._first_time: float | None = None

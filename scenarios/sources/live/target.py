@@ -59,6 +59,10 @@ class LiveConfig:
     resync_s : float
         A packet older than the newest accepted one by more than this restarts the
         stream (the source restarted) instead of being dropped as out of order [s].
+    park_fraction : float
+        Fraction of the Table 1 velocity and acceleration limits the envelope parks the
+        platform with (live mode's ``envelope.return_fraction``): 0.5 brings it to neutral
+        from anywhere in the workspace within 1.5 s, so within 2 s of the last packet [-].
     """
 
     stale_after_s: float = 0.2
@@ -66,8 +70,11 @@ class LiveConfig:
     engage_s: float = 1.0
     cutoff_hz: float = 10.0
     resync_s: float = 1.0
+    park_fraction: float = 0.5
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.park_fraction) and 0 < self.park_fraction <= 1):
+            raise InputError(f"live.park_fraction must be in (0, 1], got {self.park_fraction!r}")
         for name in ("stale_after_s", "park_after_s", "engage_s", "cutoff_hz", "resync_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -172,13 +179,13 @@ class LiveTarget:
         self._perception = StreamingPerception(period_s, vestibular)
         self._hold = _Hold()
         self._w = 0.0
-        self._parked = False
+        self._parked: str | None = None
         self.last: LiveStep | None = None
 
     @property
     def parked(self) -> bool:
         """Whether the feed has been silent for ``park_after_s`` (until a fresh packet comes)."""
-        return self._parked
+        return self._parked is not None
 
     def park_reason(self, now: float) -> str:
         """Why the platform parks: silence or a paused game, with how long [s]."""
@@ -220,7 +227,10 @@ class LiveTarget:
             state = FeedState.STALE
         else:
             state = FeedState.PARKED
-        self._parked = state is FeedState.PARKED or (self._parked and state is not FeedState.LIVE)
+        if state is FeedState.LIVE:
+            self._parked = None
+        elif state is FeedState.PARKED and self._parked is None:
+            self._parked = f"live feed parked: {self.park_reason(now)}"
         if state is FeedState.LIVE:
             self._w = min(1.0, self._w + self.period_s / cfg.engage_s)
         else:  # fall to 0 by park_after_s; at once when already past it
@@ -235,3 +245,27 @@ class LiveTarget:
         step = LiveStep(vehicle, CueReference(target[0], perceived), state, s, age, hold.source_time_s)
         self.last = step
         return step
+
+    # the TargetSource protocol (scenarios.targets): the loop reads the step made by update()
+
+    @property
+    def steps(self) -> None:
+        """A live feed runs until it is stopped."""
+        return None
+
+    def _step(self, k: int) -> LiveStep:
+        if self.last is None:
+            raise RuntimeError(f"step {k}: call update() before the loop's step")
+        return self.last
+
+    def vehicle_stimulus(self, k: int) -> np.ndarray:
+        """The filtered vehicle stimulus of the current step, (6,)."""
+        return self._step(k).vehicle
+
+    def reference(self, k: int, preview_steps: int) -> CueReference:
+        """The current step's reference; never a preview (the future of a live feed is unknown)."""
+        return self._step(k).reference
+
+    def ended(self, k: int) -> str | None:
+        """The park reason while the feed is parked (the loop then parks the platform), else None."""
+        return self._parked
