@@ -42,7 +42,7 @@ from scenarios.apps.run import RunOutputs
 from scenarios.loop import build_loop
 from scenarios.outputs.metrics import RunMetrics, metrics_from_trace
 from scenarios.scenario import MpcSpec, Scenario
-from scenarios.sources.live.pacer import Pacer, PacerStats
+from scenarios.sources.live.pacer import Pacer, PacerStats, realtime_scheduling
 from scenarios.sources.live.receiver import FeedCounters, PacketReceiver
 from scenarios.sources.live.target import LiveConfig, LiveTarget, filter_delay_s
 
@@ -112,6 +112,7 @@ def run_live(
     viewer: str | None = None,
     stop: threading.Event | None = None,
     started: threading.Event | None = None,
+    realtime: bool = False,
     chunk_rows: int = 20,
 ) -> LiveResult:
     """Cue the packets arriving at ``receiver`` in real time until ``duration_s`` or a stop.
@@ -134,6 +135,9 @@ def run_live(
         Set it to end the run after the current step.
     started : threading.Event, optional
         Set when the loop starts (everything is built; a test's sender can begin).
+    realtime : bool
+        Run the loop's thread with real-time priority if the OS allows
+        (:func:`~scenarios.sources.live.pacer.realtime_scheduling`); restored at the end.
     chunk_rows : int
         Steps per trace and recording chunk: the viewer's update interval.
 
@@ -154,6 +158,10 @@ def run_live(
     rows: list[tuple[float, ...]] = []
     events: list[dict] = []
     finished, reason, error = False, None, None
+    restore = None
+    if realtime:
+        restore, note = realtime_scheduling()
+        notes += (note,)
     cpu0, thread0, wall0 = time.process_time(), time.thread_time(), time.perf_counter()
     loop.reset()
     pacer.start()
@@ -181,6 +189,8 @@ def run_live(
         what = "interrupted by the user" if isinstance(exc, KeyboardInterrupt) else f"stopped by an error ({exc!r})"
         reason = f"{what} at step {loop.k} ({loop.k * period:.2f} s)"
     finally:
+        if restore is not None:
+            restore()
         wall = time.perf_counter() - wall0
         cpu, thread_cpu = time.process_time() - cpu0, time.thread_time() - thread0
         outputs.close()
@@ -245,6 +255,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", default="runs/live", help="output folder (default runs/live)")
     parser.add_argument("--duration", type=float, help="stop after this long [s] (default: Ctrl-C)")
     parser.add_argument("--no-record", action="store_true", help="do not write run.rrd")
+    parser.add_argument("--realtime", action="store_true", help="run the loop with real-time priority if allowed")
     parser.add_argument("--stale-after", type=float, default=LiveConfig.stale_after_s,
                         help=f"no valid packet this long: the cue fades to rest [s] (default {LiveConfig.stale_after_s})")
     parser.add_argument("--park-after", type=float, default=LiveConfig.park_after_s,
@@ -273,7 +284,7 @@ def main(args) -> int:
         host, port = receiver.address
         until = f"for {args.duration:g} s" if args.duration else "until Ctrl-C"
         console.print(f"live: {args.format} packets on {host}:{port}, cueing {until}; outputs in {args.out}/")
-        result = run_live(scenario, receiver, args.out, config, args.duration, url)
+        result = run_live(scenario, receiver, args.out, config, args.duration, url, realtime=args.realtime)
     for note in result.notes:
         console.print(f"[yellow]note:[/yellow] {note}")
     timing, counters = result.live["timing"], result.live["counters"]

@@ -12,6 +12,7 @@ next step waits for the next slot still ahead, and the missed slots are counted 
 from __future__ import annotations
 
 import math
+import os
 import time
 from array import array
 from collections.abc import Callable
@@ -135,3 +136,36 @@ class Pacer:
         """The timing so far."""
         lateness = np.frombuffer(self._lateness, dtype=float).copy() if self._lateness else np.zeros(0)
         return PacerStats(len(self._lateness), self._late, self._skipped, lateness)
+
+
+def realtime_scheduling(priority: int = 10) -> tuple[Callable[[], None], str]:
+    """Ask the OS to run the calling thread with real-time priority (Linux ``SCHED_FIFO``).
+
+    Opt-in (``cuebench live --realtime``): on a machine busy with other work it keeps the
+    loop's wake-ups on time. The loop sleeps most of each period, and the kernel's real-time
+    throttling leaves the other processes at least 5 % of the CPU in any case.
+
+    Parameters
+    ----------
+    priority : int
+        ``SCHED_FIFO`` priority (1 to 99; 10 is modest).
+
+    Returns
+    -------
+    restore : callable
+        Puts the thread's previous scheduling back.
+    note : str
+        What was granted, or why not (no permission, not Linux).
+    """
+    if not hasattr(os, "sched_setscheduler"):
+        return (lambda: None), "real-time scheduling is not available on this system"
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, PermissionError) as exc:
+        return (lambda: None), f"real-time scheduling refused ({exc.strerror or exc}); running at normal priority"
+
+    def restore() -> None:
+        os.sched_setscheduler(0, policy, param)
+
+    return restore, f"running the loop with real-time priority (SCHED_FIFO {priority})"

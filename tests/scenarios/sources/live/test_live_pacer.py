@@ -3,7 +3,7 @@ import time
 import numpy as np
 import pytest
 
-from scenarios.sources.live.pacer import Pacer
+from scenarios.sources.live.pacer import Pacer, realtime_scheduling
 
 T = 0.01
 
@@ -67,3 +67,14 @@ def test_real_clock_never_runs_ahead_of_the_schedule():
     starts = [pacer.wait() for _ in range(20)]
     assert all(s >= t0 + k * T for k, s in enumerate(starts))  # a bound no load can break
     assert time.perf_counter() - t0 >= 19 * T
+
+
+def test_realtime_scheduling_is_restored():
+    import os
+
+    before = os.sched_getscheduler(0) if hasattr(os, "sched_getscheduler") else None
+    restore, note = realtime_scheduling(5)
+    assert "real-time" in note
+    restore()
+    if before is not None:
+        assert os.sched_getscheduler(0) == before
