@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--duration", type=float, default=60.0, help="live seconds per repetition (default 60)")
     parser.add_argument("--repeat", type=int, default=1, help="repetitions (the median is reported too)")
     parser.add_argument("--no-record", action="store_true", help="without the rerun recording")
-    parser.add_argument("--realtime", action="store_true", help="the loop with real-time priority (cuebench live --realtime)")
+    parser.add_argument("--realtime", action="store_true", help="real-time priority (cuebench live --realtime)")
     parser.add_argument("--json", help="also write the results to this JSON file")
     args = parser.parse_args(argv)
     runs = []

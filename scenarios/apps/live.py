@@ -247,17 +247,21 @@ def _live_section(
 
 def add_arguments(parser) -> None:
     """The options of ``cuebench live``."""
-    parser.add_argument("scenario", nargs="?", default="lap", help="scaling, algorithm, plant and envelope from this scenario")
+    parser.add_argument(
+        "scenario", nargs="?", default="lap", help="scaling, algorithm, plant and envelope from this scenario"
+    )
     parser.add_argument("--listen", default="127.0.0.1:5300", metavar="HOST:PORT",
                         help="where to receive packets (default 127.0.0.1:5300, loopback only)")
     parser.add_argument("--format", default="forza", choices=("forza", "generic"), help="packet format (default forza)")
-    parser.add_argument("--viewer", metavar="spawn|HOST:PORT", help="stream to a rerun viewer: spawn one, or a running one")
+    parser.add_argument(
+        "--viewer", metavar="spawn|HOST:PORT", help="stream to a rerun viewer: spawn one, or a running one"
+    )
     parser.add_argument("--out", default="runs/live", help="output folder (default runs/live)")
     parser.add_argument("--duration", type=float, help="stop after this long [s] (default: Ctrl-C)")
     parser.add_argument("--no-record", action="store_true", help="do not write run.rrd")
     parser.add_argument("--realtime", action="store_true", help="run the loop with real-time priority if allowed")
     parser.add_argument("--stale-after", type=float, default=LiveConfig.stale_after_s,
-                        help=f"no valid packet this long: the cue fades to rest [s] (default {LiveConfig.stale_after_s})")
+                        help=f"no valid packet this long: the cue fades out [s] (default {LiveConfig.stale_after_s})")
     parser.add_argument("--park-after", type=float, default=LiveConfig.park_after_s,
                         help=f"no valid packet this long: park at neutral [s] (default {LiveConfig.park_after_s})")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario entry")

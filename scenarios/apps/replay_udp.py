@@ -108,7 +108,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("lap", help="the lap file to send")
     parser.add_argument("--format", default="forza", choices=("forza", "generic"), help="packet format (default forza)")
     parser.add_argument("--layout", help="Forza packet layout: sled, dash (default), horizon, motorsport")
-    parser.add_argument("--to", default="127.0.0.1:5300", metavar="HOST:PORT", help="destination (default 127.0.0.1:5300)")
+    parser.add_argument("--to", default="127.0.0.1:5300", metavar="HOST:PORT", help="where to (default 127.0.0.1:5300)")
     parser.add_argument("--rate", type=float, default=60.0, help="packets per second (default 60, as Forza)")
     parser.add_argument("--speed", type=float, default=1.0, help="lap time per wall time (default 1: real time)")
     parser.add_argument("--lap-format", default="csv", help="format of the lap file: csv (default), forza, tum, iac")
@@ -144,5 +144,6 @@ def main(args) -> int:
         console.print("stopped")
         return 130
     late = result.timing.summary()
-    print(f"sent {result.packets} packets ({result.lap_time_s:.1f} s of the lap); send lateness p99 {late['lateness_p99_ms']:.2f} ms")
+    p99 = late["lateness_p99_ms"]
+    print(f"sent {result.packets} packets ({result.lap_time_s:.1f} s of the lap); send lateness p99 {p99:.2f} ms")
     return 0

@@ -79,9 +79,11 @@ def test_a_stopped_sender_parks_the_platform_and_a_resumed_one_reengages_smoothl
             time.sleep(max(0.0, 12.5 - (time.perf_counter() - clock["start"])))
             replay(second, fmt, receiver.address, time_offset_s=12.5)
 
-        sender = in_background(
-            started, lambda: clock.setdefault("start", time.perf_counter()), lambda: replay(first, fmt, receiver.address), resume
-        )
+        def start():
+            clock["start"] = time.perf_counter()
+            replay(first, fmt, receiver.address)
+
+        sender = in_background(started, start, resume)
         result = run_live(replace(SCENARIO, record=False), receiver, tmp_path, duration_s=14.5, started=started)
         sender.join(30)
     trace, live = tables(tmp_path)
@@ -126,7 +128,8 @@ def test_bad_reordered_and_flooded_packets_are_counted_and_dropped(tmp_path):
             continue
         schedule.append((when, packets[k]))
         if k == 90:  # a flood: a thousand packets at once, newer and newer
-            schedule += [(when, fmt.encode(float(motion.time_s[k]) + 1e-5 * i, motion.stimulus[k])) for i in range(1, 1001)]
+            flood = [fmt.encode(float(motion.time_s[k]) + 1e-5 * i, motion.stimulus[k]) for i in range(1, 1001)]
+            schedule += [(when, packet) for packet in flood]
         k += 1
 
     with PacketReceiver(fmt) as receiver:
