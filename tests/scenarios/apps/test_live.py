@@ -152,3 +152,20 @@ def test_bad_reordered_and_flooded_packets_are_counted_and_dropped(tmp_path):
     assert counters["accepted"] >= len(packets) - sum(expected.values()) - 5
     assert counters["received"] >= len(packets) + 100  # the flood was drained (the kernel may drop part of it)
     assert result.metrics.steps == 300 and result.metrics.total_violations == 0 and result.metrics.finished
+
+
+def test_ctrl_c_keeps_the_outputs(tmp_path):
+    import os
+    import signal
+
+    fmt = packet_format("generic")
+    with PacketReceiver(fmt) as receiver:
+        started = threading.Event()
+        in_background(started, lambda: time.sleep(1.5), lambda: os.kill(os.getpid(), signal.SIGINT))
+        with pytest.raises(KeyboardInterrupt):
+            run_live(SCENARIO, receiver, tmp_path, duration_s=20.0, started=started)
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    trace, live = tables(tmp_path)
+    assert not metrics["finished"] and any("interrupted by the user" in note for note in metrics["notes"])
+    assert 50 <= len(trace) == len(live) == metrics["steps"] < 2000
+    assert (tmp_path / "run.rrd").stat().st_size > 0
