@@ -113,7 +113,7 @@ def run_live(
     stop: threading.Event | None = None,
     started: threading.Event | None = None,
     realtime: bool = False,
-    chunk_rows: int = 20,
+    viewer_rows: int = 20,
 ) -> LiveResult:
     """Cue the packets arriving at ``receiver`` in real time until ``duration_s`` or a stop.
 
@@ -138,8 +138,8 @@ def run_live(
     realtime : bool
         Run the loop's thread with real-time priority if the OS allows
         (:func:`~scenarios.sources.live.pacer.realtime_scheduling`); restored at the end.
-    chunk_rows : int
-        Steps per trace and recording chunk: the viewer's update interval.
+    viewer_rows : int
+        With a viewer: steps per recording update (the trace keeps chunks of 1000 steps).
 
     Returns
     -------
@@ -152,7 +152,7 @@ def run_live(
     period = scenario.plant.control_period_s
     target = LiveTarget(config, period, scenario.scaling)
     loop = build_loop(scenario, targets=target)
-    outputs = RunOutputs(out, scenario, loop, chunk_rows, viewer)
+    outputs = RunOutputs(out, scenario, loop, 1000, viewer, viewer_rows)
     steps = None if duration_s is None else int(round(duration_s / period))
     pacer = Pacer(period)
     rows: list[tuple[float, ...]] = []

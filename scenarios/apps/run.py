@@ -100,10 +100,19 @@ class RunOutputs:
         Steps per trace and recording chunk.
     viewer : str, optional
         Also stream the recording to the rerun viewer at this URL (live mode).
+    viewer_rows : int
+        With a viewer: record every this many steps (the viewer's update interval), while
+        the trace keeps row groups of ``chunk_rows``.
     """
 
     def __init__(
-        self, out: Path, scenario: Scenario, loop: ClosedLoop, chunk_rows: int, viewer: str | None = None
+        self,
+        out: Path,
+        scenario: Scenario,
+        loop: ClosedLoop,
+        chunk_rows: int,
+        viewer: str | None = None,
+        viewer_rows: int = 20,
     ) -> None:
         self.plant = plant = loop.plant
         self.chunk_rows = chunk_rows
@@ -116,12 +125,14 @@ class RunOutputs:
             self.bodies = np.empty((chunk_rows, len(MOVING_BODIES), 7))
             self.legs = np.empty((chunk_rows, 3, 2, 3))
         metadata = {"scenario": json.dumps(scenario.summary())}
-        self.trace = TraceWriter(out / "trace.parquet", metadata, chunk_rows, self._finish_chunk)
+        finish_rows = viewer_rows if viewer is not None else None
+        self.trace = TraceWriter(out / "trace.parquet", metadata, chunk_rows, self._finish_chunk, finish_rows)
 
-    def _finish_chunk(self, rows: np.ndarray) -> None:
+    def _finish_chunk(self, rows: np.ndarray, first: int) -> None:
         rows[:, PLATFORM_PERCEIVED_COLUMNS] = self.perception.process(rows[:, PLATFORM_COLUMNS])
         if self.recording is not None:
-            self.recording.write(rows, self.bodies[: len(rows)], self.legs[: len(rows)])
+            i = first % self.chunk_rows
+            self.recording.write(rows, self.bodies[i : i + len(rows)], self.legs[i : i + len(rows)])
 
     def capture(self, k: int) -> None:
         """Keep the rig's body and leg poses now, at the start of step ``k`` (recording only)."""

@@ -143,15 +143,27 @@ class TraceWriter:
     chunk_rows : int
         Rows per row group (flush interval).
     finish : callable, optional
-        Called on each chunk of rows, in place, before it is written (the runner fills in
-        the columns that need a whole chunk, such as the platform perception).
+        Called as ``finish(rows, first)`` on each chunk of rows (a view, changed in place)
+        before it is written, ``first`` the run's index of ``rows[0]`` (the runner fills in
+        the columns that need a whole chunk, such as the platform perception, and records).
+    finish_rows : int, optional
+        Call ``finish`` every this many rows instead of once a chunk (live mode: a viewer
+        sees the rows soon, while the file keeps large row groups); a divisor of
+        ``chunk_rows`` is not needed.
     """
 
     def __init__(
-        self, path: Path, metadata: dict[str, str], chunk_rows: int = 1000, finish: Callable[[np.ndarray], None] | None = None
+        self,
+        path: Path,
+        metadata: dict[str, str],
+        chunk_rows: int = 1000,
+        finish: Callable[[np.ndarray, int], None] | None = None,
+        finish_rows: int | None = None,
     ) -> None:
         self.path = Path(path)
         self._finish = finish
+        self._finish_rows = chunk_rows if finish_rows is None else max(1, min(finish_rows, chunk_rows))
+        self._finished = 0
         self._schema = pa.schema([pa.field(c.name, pa.float64(), metadata={"unit": c.unit}) for c in COLUMNS], metadata=metadata)
         self._writer = pq.ParquetWriter(self.path, self._schema)
         self._chunk = np.empty((chunk_rows, len(COLUMNS)))
@@ -167,18 +179,24 @@ class TraceWriter:
         self._filled += 1
         if self._filled == len(self._chunk):
             return self.flush()
+        if self._filled - self._finished >= self._finish_rows:
+            self._finish_pending()
         return None
+
+    def _finish_pending(self) -> None:
+        if self._finish is not None and self._filled > self._finished:
+            self._finish(self._chunk[self._finished : self._filled], self.rows_written + self._finished)
+        self._finished = self._filled
 
     def flush(self) -> np.ndarray | None:
         """Write the completed rows; return them (or None if there were none)."""
         if not self._filled:
             return None
+        self._finish_pending()
         rows = self._chunk[: self._filled].copy()
-        if self._finish is not None:
-            self._finish(rows)
         self._writer.write_table(pa.Table.from_arrays([pa.array(rows[:, i]) for i in range(rows.shape[1])], schema=self._schema))
         self.rows_written += self._filled
-        self._filled = 0
+        self._filled = self._finished = 0
         return rows
 
     def close(self) -> None:

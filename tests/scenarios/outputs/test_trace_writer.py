@@ -1,0 +1,31 @@
+import numpy as np
+import pyarrow.parquet as pq
+
+from scenarios.outputs.trace import COLUMNS, TraceWriter
+
+
+def write(path, rows, chunk_rows, finish_rows):
+    calls = []
+
+    def finish(chunk, first):
+        calls.append((first, len(chunk)))
+        chunk[:, 1] = first + np.arange(len(chunk))  # in place: what the runner does with the perception
+
+    writer = TraceWriter(path, {}, chunk_rows, finish, finish_rows)
+    for values in rows:
+        writer.row()[:] = values
+        writer.commit()
+    writer.close()
+    return pq.read_table(path).to_pandas().to_numpy(), calls, pq.ParquetFile(path).metadata.num_row_groups
+
+
+def test_finishing_rows_early_keeps_the_file_and_its_row_groups(tmp_path):
+    rows = np.random.default_rng(3).normal(size=(2500, len(COLUMNS)))
+    whole, whole_calls, groups = write(tmp_path / "a.parquet", rows, 1000, None)
+    early, early_calls, early_groups = write(tmp_path / "b.parquet", rows, 1000, 30)
+    np.testing.assert_array_equal(whole, early)
+    np.testing.assert_array_equal(whole[:, 1], np.arange(2500))  # every row finished once, in order
+    assert groups == early_groups == 3
+    assert whole_calls == [(0, 1000), (1000, 1000), (2000, 500)]
+    assert early_calls[:2] == [(0, 30), (30, 30)] and sum(n for _, n in early_calls) == 2500
+    assert all(first // 1000 == (first + n - 1) // 1000 for first, n in early_calls)  # never across a row group
