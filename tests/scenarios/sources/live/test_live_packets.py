@@ -117,3 +117,10 @@ def test_bad_packets_get_their_problem_and_the_good_ones_survive():
     assert generic.decode([bytes(bad_magic), bytes(bad_flags), bytes(inf), bytes(g), good]).problem.tolist() == [
         Problem.LAYOUT, Problem.LAYOUT, Problem.NON_FINITE, Problem.OK, Problem.SIZE,
     ]
+
+
+def test_the_documented_struct_call_makes_a_generic_packet():
+    packet = struct.pack("<4sd6fI", b"CUE1", 7.5, *STIMULUS, 0)  # docs/live.md
+    decoded = GenericFormat().decode([packet])
+    assert decoded.problem[0] == Problem.OK and decoded.time_s[0] == 7.5 and not decoded.paused[0]
+    np.testing.assert_allclose(decoded.stimulus[0], STIMULUS, rtol=1e-6)
