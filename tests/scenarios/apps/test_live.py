@@ -159,11 +159,16 @@ def test_ctrl_c_keeps_the_outputs(tmp_path):
     import signal
 
     fmt = packet_format("generic")
-    with PacketReceiver(fmt) as receiver:
-        started = threading.Event()
-        in_background(started, lambda: time.sleep(1.5), lambda: os.kill(os.getpid(), signal.SIGINT))
-        with pytest.raises(KeyboardInterrupt):
-            run_live(SCENARIO, receiver, tmp_path, duration_s=20.0, started=started)
+    # Python's own handler, even where the test runner started with SIGINT ignored (a background job)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with PacketReceiver(fmt) as receiver:
+            started = threading.Event()
+            in_background(started, lambda: time.sleep(1.5), lambda: os.kill(os.getpid(), signal.SIGINT))
+            with pytest.raises(KeyboardInterrupt):
+                run_live(SCENARIO, receiver, tmp_path, duration_s=20.0, started=started)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     trace, live = tables(tmp_path)
     assert not metrics["finished"] and any("interrupted by the user" in note for note in metrics["notes"])
