@@ -30,6 +30,7 @@ from __future__ import annotations
 import json
 import threading
 import time
+from array import array
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -155,7 +156,7 @@ def run_live(
     outputs = RunOutputs(out, scenario, loop, 1000, viewer, viewer_rows)
     steps = None if duration_s is None else int(round(duration_s / period))
     pacer = Pacer(period)
-    rows: list[tuple[float, ...]] = []
+    rows = array("d")  # per step: time, feed state, weight, age, source time (8 bytes each)
     events: list[dict] = []
     finished, reason, error = False, None, None
     restore = None
@@ -182,7 +183,7 @@ def run_live(
                 events.append({"time_s": t, "event": "re-engaged"})
             outputs.capture(loop.k)
             outputs.add(loop.step())
-            rows.append((t, int(step.state), step.weight, step.age_s, step.source_time_s))
+            rows.extend((t, int(step.state), step.weight, step.age_s, step.source_time_s))
         finished = True
     except BaseException as exc:  # noqa: BLE001 - outputs must survive Ctrl-C or any error; re-raised below
         error = exc
@@ -211,8 +212,8 @@ def run_live(
     return LiveResult(out, metrics, live, notes)
 
 
-def _write_live_table(path: Path, rows: list[tuple[float, ...]], lateness_s: np.ndarray) -> None:
-    values = np.array(rows, dtype=float).reshape(-1, len(LIVE_COLUMNS) - 1)
+def _write_live_table(path: Path, rows: array, lateness_s: np.ndarray) -> None:
+    values = np.frombuffer(rows, dtype=float).reshape(-1, len(LIVE_COLUMNS) - 1)
     columns = {"time_s": values[:, 0], "lateness_s": lateness_s[: len(values)]}
     columns.update({name: values[:, i + 1] for i, name in enumerate(LIVE_COLUMNS[2:])})
     pq.write_table(pa.table(columns), path)
