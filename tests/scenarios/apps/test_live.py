@@ -174,3 +174,13 @@ def test_ctrl_c_keeps_the_outputs(tmp_path):
     assert not metrics["finished"] and any("interrupted by the user" in note for note in metrics["notes"])
     assert 50 <= len(trace) == len(live) == metrics["steps"] < 2000
     assert (tmp_path / "run.rrd").stat().st_size > 0
+
+
+def test_live_runs_the_mpc_without_preview_and_parks_at_the_live_fraction():
+    from scenarios.apps.live import live_scenario
+    from scenarios.sources.live.target import LiveConfig
+
+    scenario, notes = live_scenario(load_scenario("lap-preview"), LiveConfig(park_fraction=0.4))
+    assert scenario.algorithm.config.preview is False and "constant reference" in notes[0]
+    assert scenario.envelope.return_fraction == 0.4
+    assert live_scenario(load_scenario("lap"), LiveConfig())[1] == ()
