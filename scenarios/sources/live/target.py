@@ -61,8 +61,9 @@ class LiveConfig:
         stream (the source restarted) instead of being dropped as out of order [s].
     park_fraction : float
         Fraction of the Table 1 velocity and acceleration limits the envelope parks the
-        platform with (live mode's ``envelope.return_fraction``): 0.5 brings it to neutral
-        from anywhere in the workspace within 1.5 s, so within 2 s of the last packet [-].
+        platform with (live mode's ``envelope.return_fraction``, 0.25 in file runs) [-]. At 0.5
+        the platform driven on the default lap was at neutral about 1 s after the park, 1.5 s
+        after the last packet (``tests/scenarios/apps/test_live.py`` holds it to 2 s).
     """
 
     stale_after_s: float = 0.2
