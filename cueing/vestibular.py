@@ -30,6 +30,7 @@ import numpy as np
 from scipy import signal
 
 from cueing.checks import require_positive
+from cueing.filterbank import FilterBank
 
 GRAVITY = 9.81
 """Standard gravity used throughout cuebench [m/s^2]."""
@@ -203,8 +204,7 @@ class StreamingPerception:
     """
 
     def __init__(self, period_s: float, params: VestibularParameters = VestibularParameters()) -> None:
-        self._filters = [_left_limit_filter(tf, period_s) for tf in params.transfer_functions()]
-        self._state: list[np.ndarray] | None = None
+        self._bank = FilterBank([_left_limit_filter(tf, period_s) for tf in params.transfer_functions()])
 
     def process(self, stimulus: np.ndarray) -> np.ndarray:
         """Perceive the next chunk.
@@ -224,12 +224,18 @@ class StreamingPerception:
         if stimulus.ndim != 2 or stimulus.shape[1] != len(CHANNELS):
             raise ValueError(f"stimulus must have shape (N, {len(CHANNELS)}), got {stimulus.shape}")
         relative = stimulus - REST_STIMULUS
-        if self._state is None:
-            self._state = [signal.lfilter_zi(num, den) * relative[0, i] for i, (num, den) in enumerate(self._filters)]
-        out = np.empty_like(relative)
-        for i, (num, den) in enumerate(self._filters):
-            out[:, i], self._state[i] = signal.lfilter(num, den, relative[:, i], zi=self._state[i])
-        return out
+        if not self._bank.started:
+            self._bank.start(relative[0])
+        return self._bank.process(relative)
+
+    def step(self, stimulus: np.ndarray) -> np.ndarray:
+        """Perceive one sample, (6,) -> (6,): the same recursion as :meth:`process`, without a
+        scipy call per channel (live mode runs it every control step). The first sample, like
+        the first chunk, sets the initial steady state."""
+        relative = np.asarray(stimulus, dtype=float) - REST_STIMULUS
+        if not self._bank.started:
+            self._bank.start(relative)
+        return self._bank.step(relative)
 
 
 def perceive(

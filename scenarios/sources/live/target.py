@@ -6,7 +6,8 @@ Per control step (:meth:`LiveTarget.update`), causal processing only:
    sends 60 packets a second, the loop runs at 100 Hz);
 2. **filter**: a 2nd-order Butterworth low-pass, cut-off :attr:`LiveConfig.cutoff_hz`
    (10 Hz by default) at the control rate, run sample by sample with its state
-   (``scipy.signal.sosfilt``, starting in the steady state of rest). It smooths the
+   (designed with ``scipy.signal.butter``, run as :class:`~cueing.filterbank.FilterBank`,
+   starting in the steady state of rest). It smooths the
    hold's staircase; its delay at low frequency (the group delay at 0 Hz) is about
    ``sqrt(2) / (2 pi f_c)``: 21.8 ms at 10 Hz and 100 Hz (:func:`filter_delay_s`). The offline
    importer's zero-phase filter looks ahead and cannot run live;
@@ -33,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import signal
 
+from cueing.filterbank import FilterBank
 from cueing.interface import CueReference
 from cueing.vestibular import REST_STIMULUS, StreamingPerception, VestibularParameters
 from scenarios.errors import InputError
@@ -86,14 +88,14 @@ class LiveConfig:
             )
 
 
-def live_filter(cutoff_hz: float, period_s: float) -> np.ndarray:
-    """The causal low-pass of the live feed: 2nd-order Butterworth, second-order sections."""
-    return signal.butter(2, cutoff_hz, fs=1.0 / period_s, output="sos")
+def live_filter(cutoff_hz: float, period_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The causal low-pass of the live feed: 2nd-order Butterworth, numerator and denominator."""
+    return signal.butter(2, cutoff_hz, fs=1.0 / period_s)
 
 
 def filter_delay_s(cutoff_hz: float, period_s: float) -> float:
     """Group delay at 0 Hz of :func:`live_filter` [s] (about ``sqrt(2) / (2 pi f_c)``)."""
-    b, a = signal.sos2tf(live_filter(cutoff_hz, period_s))
+    b, a = live_filter(cutoff_hz, period_s)
     _, delay = signal.group_delay((b, a), w=[1e-6], fs=1.0 / period_s)
     return float(delay[0]) * period_s
 
@@ -175,8 +177,8 @@ class LiveTarget:
         self.config = config
         self.period_s = period_s
         self.scaling = scaling
-        self._sos = live_filter(config.cutoff_hz, period_s)
-        self._zi = np.zeros((self._sos.shape[0], 2, len(REST_STIMULUS)))  # the steady state of rest
+        self._filter = FilterBank([live_filter(config.cutoff_hz, period_s)] * len(REST_STIMULUS))
+        self._filter.start(np.zeros(len(REST_STIMULUS)))  # the steady state of rest
         self._perception = StreamingPerception(period_s, vestibular)
         self._hold = _Hold()
         self._w = 0.0
@@ -237,13 +239,11 @@ class LiveTarget:
         else:  # fall to 0 by park_after_s; at once when already past it
             remaining = cfg.park_after_s - age if math.isfinite(age) else 0.0
             self._w = self._w * max(0.0, 1.0 - self.period_s / remaining) if remaining > 0 else 0.0
-        relative = (hold.stimulus - REST_STIMULUS)[None, :]
-        filtered, self._zi = signal.sosfilt(self._sos, relative, axis=0, zi=self._zi)
+        filtered = self._filter.step(hold.stimulus - REST_STIMULUS)
         s = self._w * self._w * (3.0 - 2.0 * self._w)
-        vehicle = REST_STIMULUS + filtered[0]
-        target = self.scaling.apply((REST_STIMULUS + s * filtered[0])[None, :])
-        perceived = self._perception.process(target)[0]
-        step = LiveStep(vehicle, CueReference(target[0], perceived), state, s, age, hold.source_time_s)
+        target = self.scaling.apply((REST_STIMULUS + s * filtered)[None, :])[0]
+        perceived = self._perception.step(target)
+        step = LiveStep(REST_STIMULUS + filtered, CueReference(target, perceived), state, s, age, hold.source_time_s)
         self.last = step
         return step
 
