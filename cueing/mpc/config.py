@@ -69,11 +69,9 @@ class MpcConfig:
     move_spacing : {"consecutive", "geometric"}
         Where the moves sit: the first Nc steps (Wang's form as printed) or spread
         geometrically over the horizon (move blocking; the input is held between moves),
-        which lets a short control horizon plan braking late in a long prediction.
-    constrained_steps : int
-        Number of prediction steps, spread geometrically over the horizon, at which the
-        position, velocity and jack-stroke constraints are imposed [-]. The inputs are
-        constrained at every move, which is exact because they are held between moves.
+        which lets a short control horizon plan braking late in a long prediction. The
+        position, velocity and jack-stroke limits are kept at every prediction step and the
+        acceleration limits in every period, whatever the spacing (see :mod:`cueing.mpc.qp`).
     weights : MpcWeights
         Cost weights.
     vestibular : VestibularParameters
@@ -97,8 +95,17 @@ class MpcConfig:
         angles) corrects the controller's model state [s]; 0 moves the model onto the
         measurement at every step.
     slack_weight : float
-        Penalty on the one slack (a fraction of the limits, shared by all state rows) that
-        keeps the QP feasible when the state is already beyond a predicted constraint [-].
+        rho, the exact L1 penalty (and the weight of a small quadratic term) on each of the
+        four non-negative slacks (upper and lower side of the pose rows and of the velocity
+        rows, fractions of their limits) that keep the QP feasible from every measured state
+        (see :mod:`cueing.mpc.qp`) [-]. Above the rows' multipliers the slacks are zero
+        whenever the limits can be kept.
+    yaw_bin_deg : float or None
+        Width of the yaw bins [deg] in which the perception model is re-linearised about the
+        model's yaw (the carriages move in the ground frame, below the cockpit's yaw; see
+        :mod:`cueing.perception_model`): the QP of the bin's centre is built on first use and
+        kept, and the controller switches to it once the yaw is a quarter bin past the current
+        bin's edge (one QP set-up per switch). None: the model at yaw 0 (the paper's).
     time_budget_s : float or None
         If set, a solve slower than this counts as failed (real-time studies). Off by
         default because it makes results depend on the machine.
@@ -108,7 +115,6 @@ class MpcConfig:
     prediction_horizon: int = 100
     control_moves: int = 10
     move_spacing: Literal["consecutive", "geometric"] = "geometric"
-    constrained_steps: int = 12
     weights: MpcWeights = field(default_factory=MpcWeights)
     vestibular: VestibularParameters = field(default_factory=VestibularParameters)
     limit_margin: float = 0.95
@@ -116,7 +122,8 @@ class MpcConfig:
     preview: bool = False
     platform_delay_s: float = 0.04
     feedback_time_constant_s: float = 0.5
-    slack_weight: float = 1e6
+    slack_weight: float = 1e3
+    yaw_bin_deg: float | None = None
     time_budget_s: float | None = None
 
     def __post_init__(self) -> None:
@@ -128,8 +135,6 @@ class MpcConfig:
             raise ValueError("MpcConfig.control_moves must be in [1, prediction_horizon)")
         if self.move_spacing not in ("consecutive", "geometric"):
             raise ValueError("MpcConfig.move_spacing must be 'consecutive' or 'geometric'")
-        if not 1 <= self.constrained_steps <= self.prediction_horizon:
-            raise ValueError("MpcConfig.constrained_steps must be in [1, prediction_horizon]")
         if not 0.0 < self.limit_margin <= 1.0:
             raise ValueError("MpcConfig.limit_margin must be in (0, 1]")
         if self.tilt_rate_limit_deg_s is not None and not self.tilt_rate_limit_deg_s > 0:
@@ -140,6 +145,8 @@ class MpcConfig:
             raise ValueError("MpcConfig.feedback_time_constant_s must be >= 0")
         if not self.slack_weight > 0:
             raise ValueError("MpcConfig.slack_weight must be > 0")
+        if self.yaw_bin_deg is not None and not (math.isfinite(self.yaw_bin_deg) and self.yaw_bin_deg > 0):
+            raise ValueError("MpcConfig.yaw_bin_deg must be > 0 or None")
         if self.time_budget_s is not None and not self.time_budget_s > 0:
             raise ValueError("MpcConfig.time_budget_s must be > 0 or None")
 
