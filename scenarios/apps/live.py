@@ -114,7 +114,7 @@ def run_live(
     stop: threading.Event | None = None,
     started: threading.Event | None = None,
     realtime: bool = False,
-    viewer_rows: int = 20,
+    record_rows: int = 20,
 ) -> LiveResult:
     """Cue the packets arriving at ``receiver`` in real time until ``duration_s`` or a stop.
 
@@ -139,8 +139,9 @@ def run_live(
     realtime : bool
         Run the loop's thread with real-time priority if the OS allows
         (:func:`~scenarios.sources.live.pacer.realtime_scheduling`); restored at the end.
-    viewer_rows : int
-        With a viewer: steps per recording update (the trace keeps chunks of 1000 steps).
+    record_rows : int
+        Steps per recording update (the viewer's update interval; small, so that no step
+        waits for a long chunk to be recorded); the trace keeps row groups of 1000 steps.
 
     Returns
     -------
@@ -153,7 +154,7 @@ def run_live(
     period = scenario.plant.control_period_s
     target = LiveTarget(config, period, scenario.scaling)
     loop = build_loop(scenario, targets=target)
-    outputs = RunOutputs(out, scenario, loop, 1000, viewer, viewer_rows)
+    outputs = RunOutputs(out, scenario, loop, 1000, viewer, record_rows)
     steps = None if duration_s is None else int(round(duration_s / period))
     pacer = Pacer(period)
     rows = array("d")  # per step: time, feed state, weight, age, source time (8 bytes each)

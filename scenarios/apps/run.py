@@ -100,9 +100,10 @@ class RunOutputs:
         Steps per trace and recording chunk.
     viewer : str, optional
         Also stream the recording to the rerun viewer at this URL (live mode).
-    viewer_rows : int
-        With a viewer: record every this many steps (the viewer's update interval), while
-        the trace keeps row groups of ``chunk_rows``.
+    finish_rows : int, optional
+        Perceive and record every this many steps instead of once a chunk, while the trace
+        keeps row groups of ``chunk_rows`` (live mode: a viewer sees the rows soon, and no
+        step waits for a whole chunk's recording).
     """
 
     def __init__(
@@ -112,7 +113,7 @@ class RunOutputs:
         loop: ClosedLoop,
         chunk_rows: int,
         viewer: str | None = None,
-        viewer_rows: int = 20,
+        finish_rows: int | None = None,
     ) -> None:
         self.plant = plant = loop.plant
         self.chunk_rows = chunk_rows
@@ -125,7 +126,6 @@ class RunOutputs:
             self.bodies = np.empty((chunk_rows, len(MOVING_BODIES), 7))
             self.legs = np.empty((chunk_rows, 3, 2, 3))
         metadata = {"scenario": json.dumps(scenario.summary())}
-        finish_rows = viewer_rows if viewer is not None else None
         self.trace = TraceWriter(out / "trace.parquet", metadata, chunk_rows, self._finish_chunk, finish_rows)
 
     def _finish_chunk(self, rows: np.ndarray, first: int) -> None:
