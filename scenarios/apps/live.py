@@ -45,7 +45,7 @@ from scenarios.outputs.metrics import RunMetrics, metrics_from_trace
 from scenarios.scenario import MpcSpec, Scenario
 from scenarios.sources.live.pacer import Pacer, PacerStats, realtime_scheduling
 from scenarios.sources.live.receiver import FeedCounters, PacketReceiver
-from scenarios.sources.live.target import LiveConfig, LiveTarget, filter_delay_s
+from scenarios.sources.live.target import PARK_REASON, LiveConfig, LiveTarget, filter_delay_s
 
 LIVE_COLUMNS = ("time_s", "lateness_s", "feed_state", "cue_weight", "feed_age_s", "source_time_s")
 """Columns of ``live.parquet``: step start [s], its start after the slot [s], the
@@ -178,7 +178,7 @@ def run_live(
             if target.parked and not was_parked:
                 events.append({"time_s": t, "event": "parked", "reason": target.ended(loop.k)})
             elif was_parked and not target.parked:
-                if loop.envelope.fault is not None and loop.envelope.fault.startswith("live feed parked"):
+                if loop.fault is not None and loop.fault.startswith(PARK_REASON):  # not a fault of another kind
                     loop.envelope.release()
                     loop.algorithm.reset(loop.feedback(loop.state))
                 events.append({"time_s": t, "event": "re-engaged"})
@@ -200,7 +200,7 @@ def run_live(
         _write_live_table(out / "live.parquet", rows, timing.lateness_s)
     fault = loop.fault
     notes = notes + tuple(f"{e['reason']} at {e['time_s']:.2f} s" for e in events if e["event"] == "parked")
-    parked_at_end = fault is not None and fault.startswith("live feed parked")  # already a note
+    parked_at_end = fault is not None and fault.startswith(PARK_REASON)  # already a note
     notes += ((f"safety envelope: {fault}",) if fault and not parked_at_end else ()) + ((reason,) if reason else ())
     live = _live_section(receiver, config, timing, events, wall, cpu, thread_cpu, period)
     metrics = metrics_from_trace(

@@ -88,6 +88,10 @@ class LiveConfig:
             )
 
 
+PARK_REASON = "live feed parked"
+"""How every park reason starts (the envelope's fault then is a park, released when fresh packets come)."""
+
+
 def live_filter(cutoff_hz: float, period_s: float) -> tuple[np.ndarray, np.ndarray]:
     """The causal low-pass of the live feed: 2nd-order Butterworth, numerator and denominator."""
     return signal.butter(2, cutoff_hz, fs=1.0 / period_s)
@@ -233,7 +237,7 @@ class LiveTarget:
         if state is FeedState.LIVE:
             self._parked = None
         elif state is FeedState.PARKED and self._parked is None:
-            self._parked = f"live feed parked: {self.park_reason(now)}"
+            self._parked = f"{PARK_REASON}: {self.park_reason(now)}"
         if state is FeedState.LIVE:
             self._w = min(1.0, self._w + self.period_s / cfg.engage_s)
         else:  # fall to 0 by park_after_s; at once when already past it
