@@ -114,7 +114,7 @@ def run_live(
     stop: threading.Event | None = None,
     started: threading.Event | None = None,
     realtime: bool = False,
-    record_rows: int = 20,
+    record_rows: int | None = None,
 ) -> LiveResult:
     """Cue the packets arriving at ``receiver`` in real time until ``duration_s`` or a stop.
 
@@ -139,9 +139,10 @@ def run_live(
     realtime : bool
         Run the loop's thread with real-time priority if the OS allows
         (:func:`~scenarios.sources.live.pacer.realtime_scheduling`); restored at the end.
-    record_rows : int
-        Steps per recording update (the viewer's update interval; small, so that no step
-        waits for a long chunk to be recorded); the trace keeps row groups of 1000 steps.
+    record_rows : int, optional
+        Steps per recording update: by default 20 with a viewer (its update interval) and
+        100 without (each update then fits between two steps, while the recording's cost
+        per step stays low); the trace keeps row groups of 1000 steps.
 
     Returns
     -------
@@ -154,6 +155,7 @@ def run_live(
     period = scenario.plant.control_period_s
     target = LiveTarget(config, period, scenario.scaling)
     loop = build_loop(scenario, targets=target)
+    record_rows = record_rows or (20 if viewer is not None else 100)
     outputs = RunOutputs(out, scenario, loop, 1000, viewer, record_rows)
     steps = None if duration_s is None else int(round(duration_s / period))
     pacer = Pacer(period)
