@@ -34,7 +34,8 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from cueing.vestibular import CHANNELS, GRAVITY, VestibularParameters, sample_left_limit, vestibular_system
+from cueing.vestibular import CHANNELS, VestibularParameters, sample_left_limit, vestibular_system
+from platform_model.constants import GRAVITY
 
 INPUTS: tuple[str, ...] = ("a_x", "a_y", "a_z", "w_x", "w_y", "w_z")
 """Model inputs: platform accelerations [m/s^2] and Euler rates [rad/s]."""
@@ -102,7 +103,7 @@ class PerceptionModel:
     a, b, c, d : numpy.ndarray
         Discrete matrices (ZOH; ``D`` acts on the previous input, see
         :mod:`cueing.vestibular`).
-    period_s : float
+    control_period_s : float
         Sampling period [s].
     state_labels : tuple of str
         Name of each state.
@@ -118,7 +119,7 @@ class PerceptionModel:
     b: np.ndarray
     c: np.ndarray
     d: np.ndarray
-    period_s: float
+    control_period_s: float
     state_labels: tuple[str, ...]
     kinematic_index: np.ndarray
     perception_index: np.ndarray
@@ -132,7 +133,7 @@ class PerceptionModel:
 
 def build_perception_model(
     params: VestibularParameters = VestibularParameters(),
-    period_s: float = 0.01,
+    control_period_s: float = 0.01,
     gravity: float = GRAVITY,
     yaw_rad: float = 0.0,
 ) -> PerceptionModel:
@@ -142,7 +143,7 @@ def build_perception_model(
     ----------
     params : VestibularParameters
         Otolith and canal parameters.
-    period_s : float
+    control_period_s : float
         Control period [s].
     gravity : float
         Gravitational acceleration in the tilt term [m/s^2].
@@ -169,5 +170,5 @@ def build_perception_model(
     labels = tuple(continuous.state_labels)
     kinematic = np.array([labels.index(f"kinematics_{s}") for s in KINEMATIC_STATES])
     perception = np.array([i for i in range(len(labels)) if i not in set(kinematic)])
-    a, b, c, d = sample_left_limit(continuous, period_s)
-    return PerceptionModel(a, b, c, d, period_s, labels, kinematic, perception, continuous)
+    a, b, c, d = sample_left_limit(continuous, control_period_s)
+    return PerceptionModel(a, b, c, d, control_period_s, labels, kinematic, perception, continuous)

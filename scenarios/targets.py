@@ -19,7 +19,7 @@ import numpy as np
 
 from cueing.interface import CueReference
 from cueing.vestibular import CHANNELS, REST_STIMULUS, VestibularParameters, perceive
-from scenarios.errors import InputError
+from platform_model.checks import ConfigError
 from scenarios.sources.motion import VehicleMotion
 
 
@@ -42,9 +42,9 @@ class CueScaling:
 
     def __post_init__(self) -> None:
         if len(self.gain) != len(CHANNELS) or not all(math.isfinite(g) and 0.0 <= g <= 10.0 for g in self.gain):
-            raise InputError(f"scaling.gain needs {len(CHANNELS)} factors in [0, 10], got {self.gain!r}")
+            raise ConfigError(f"CueScaling.gain needs {len(CHANNELS)} factors in [0, 10], got {self.gain!r}")
         if self.limit is not None and (len(self.limit) != len(CHANNELS) or not all(v > 0 for v in self.limit)):
-            raise InputError(f"scaling.limit needs {len(CHANNELS)} positive limits, got {self.limit!r}")
+            raise ConfigError(f"CueScaling.limit needs {len(CHANNELS)} positive limits, got {self.limit!r}")
 
     def apply(self, stimulus: np.ndarray) -> np.ndarray:
         """Scale an (N, 6) stimulus about rest."""
@@ -113,15 +113,19 @@ class TargetMotion:
 
     @classmethod
     def build(
-        cls, motion: VehicleMotion, period_s: float, scaling: CueScaling, vestibular: VestibularParameters = VestibularParameters()
+        cls,
+        motion: VehicleMotion,
+        control_period_s: float,
+        scaling: CueScaling,
+        vestibular: VestibularParameters = VestibularParameters(),
     ) -> "TargetMotion":
         """Resample the motion to the control period, scale it and perceive it."""
-        grid = motion.resampled(period_s)
+        grid = motion.resampled(control_period_s)
         vehicle = grid.stimulus
         target = scaling.apply(vehicle)
-        return cls(grid.time_s, vehicle, target, perceive(target, period_s, vestibular))
+        return cls(grid.time_s, vehicle, target, perceive(target, control_period_s, vestibular))
 
-    def for_steps(self, steps: int, period_s: float) -> "TargetMotion":
+    def for_steps(self, steps: int, control_period_s: float) -> "TargetMotion":
         """This motion cut to ``steps`` control steps, or padded with rest to that many when
         the source is shorter (the perceived target then holds its last value, and
         :meth:`ended` reports the stop from the first padded step on)."""
@@ -130,7 +134,7 @@ class TargetMotion:
         extra = steps - len(self)
         rest = np.tile(REST_STIMULUS, (extra, 1))
         return TargetMotion(
-            np.arange(steps) * period_s,
+            np.arange(steps) * control_period_s,
             np.vstack([self.vehicle, rest]),
             np.vstack([self.target, rest]),
             np.vstack([self.perceived, np.repeat(self.perceived[-1:], extra, axis=0)]),

@@ -30,11 +30,11 @@ import numpy as np
 
 def _measure(duration_s: float, record: bool, realtime: bool, out: Path) -> dict:
     from scenarios.apps.live import run_live
-    from scenarios.scenario import load_scenario
+    from scenarios.scenario import OutputSettings, load_scenario
     from scenarios.sources.live.packets import packet_format
     from scenarios.sources.live.receiver import PacketReceiver
 
-    scenario = replace(load_scenario("lap"), record=record, name="bench-live")
+    scenario = replace(load_scenario("lap"), output=OutputSettings(record=record), name="bench-live")
     load_before = os.getloadavg()
     with PacketReceiver(packet_format("forza")) as receiver:
         host, port = receiver.address

@@ -39,7 +39,7 @@ from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES
 from cueing.vestibular import REST_STIMULUS
 from platform_model.plant import PlantConfig, PlatformPlant
 from platform_model.reference_point import ReferencePoint
-from scenarios.envelope import EnvelopeConfig
+from platform_model.envelope import EnvelopeConfig
 
 TOLERANCE = 1e-6
 """Excess (a fraction of the limit) below which a limit counts as kept."""

@@ -44,11 +44,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cueing.interface import CueCommand, CueReference, PlatformFeedback, StepStatus
+from cueing.interface import AlgorithmContext, CueCommand, CueReference, PlatformFeedback, StepStatus
 from cueing.mpc.config import MpcConfig
 from cueing.mpc.prediction import Prediction, build_prediction, move_steps
 from cueing.mpc.qp import CondensedQP, QPBounds
-from cueing.mpc.solvers import PiqpDense, QPSolution, QPSolver, QPStatus
+from cueing.mpc.solvers import BACKENDS, PiqpDense, QPSolution, QPSolver, QPStatus, resolve_backend
 from cueing.perception_model import (
     ANGLES,
     KINEMATIC_STATES,
@@ -225,6 +225,25 @@ class MpcCueing:
         """The QP of the current linearisation."""
         return self._lin.qp
 
+    Config = MpcConfig
+    """The settings table ``[algorithm.mpc]`` of a scenario."""
+
+    @classmethod
+    def from_config(cls, config: MpcConfig, context: AlgorithmContext) -> "MpcCueing":
+        """The controller for the testbench's workspace, with the configured QP backend.
+
+        Raises
+        ------
+        ValueError
+            The configured period differs from the testbench's.
+        ImportError
+            The backend's solver package is not installed.
+        """
+        if abs(config.control_period_s - context.control_period_s) > 1e-12:
+            period, plant = config.control_period_s, context.control_period_s
+            raise ValueError(f"control_period_s ({period}) differs from the plant's ({plant})")
+        return cls(config, context.workspace, BACKENDS[resolve_backend(config.backend)]())
+
     @property
     def control_period_s(self) -> float:
         """Control period [s]."""
@@ -234,11 +253,6 @@ class MpcCueing:
     def preview_steps(self) -> int:
         """Future reference steps used (horizon plus delay in preview mode, else 0)."""
         return self.config.prediction_horizon + self._delay if self.config.preview else 0
-
-    @property
-    def last_input(self) -> np.ndarray:
-        """Model input applied in the last step: accelerations [m/s^2], Euler rates [rad/s], (6,)."""
-        return self._u_prev.copy()
 
     def last_plan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The state the last successful QP was built from, and its moves.
@@ -265,13 +279,13 @@ class MpcCueing:
         self._plan: tuple[_Linearisation, np.ndarray, np.ndarray] | None = None  # linearisation, z, moves
         self._plan_age = 0
         self._last_pose = feedback.pose.copy()
-        self._last_rate = feedback.velocity.copy()
+        self._last_rate = feedback.pose_rate.copy()
         self.last_solution = None
 
     @staticmethod
     def _kinematic_state(feedback: PlatformFeedback) -> np.ndarray:
         """Measured (p, v, angles) in the model's kinematic state order."""
-        return np.concatenate((feedback.pose, feedback.velocity))[_KINEMATIC_FROM_FEEDBACK]
+        return np.concatenate((feedback.pose, feedback.pose_rate))[_KINEMATIC_FROM_FEEDBACK]
 
     def _reference(self, reference: CueReference) -> np.ndarray:
         if not self.config.preview or reference.preview_perceived is None:

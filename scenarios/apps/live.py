@@ -38,11 +38,10 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from cueing.mpc.config import MpcConfig
 from scenarios.apps.run import RunOutputs
 from scenarios.loop import build_loop
 from scenarios.outputs.metrics import RunMetrics, metrics_from_trace
-from scenarios.scenario import MpcSpec, Scenario
+from scenarios.scenario import Scenario
 from scenarios.sources.live.pacer import Pacer, PacerStats, realtime_scheduling
 from scenarios.sources.live.receiver import FeedCounters, PacketReceiver
 from scenarios.sources.live.target import PARK_REASON, LiveConfig, LiveTarget, filter_delay_s
@@ -76,14 +75,15 @@ class LiveResult:
 
 
 def live_scenario(scenario: Scenario, config: LiveConfig) -> tuple[Scenario, tuple[str, ...]]:
-    """The scenario as live mode runs it: the MPC without preview (the future is unknown), and
-    the envelope returning to neutral at ``config.park_fraction`` of the limits."""
+    """The scenario as live mode runs it: without preview (the future is unknown; an algorithm
+    whose settings have ``preview``, as the MPC's, gets it switched off), and the envelope
+    returning to neutral at ``config.park_fraction`` of the limits."""
     notes: tuple[str, ...] = ()
     algorithm = scenario.algorithm
-    if isinstance(algorithm, MpcSpec) and algorithm.config.preview:
-        mpc: MpcConfig = replace(algorithm.config, preview=False)
-        algorithm = replace(algorithm, config=mpc)
-        notes += ("live mode: the MPC runs with its constant reference (preview needs the future of the feed)",)
+    settings = algorithm.config
+    if getattr(settings, "preview", False):
+        algorithm = replace(algorithm, **{algorithm.key: replace(settings, preview=False)})
+        notes += ("live mode: the algorithm runs with its constant reference (preview needs the future of the feed)",)
     envelope = replace(scenario.envelope, return_fraction=config.park_fraction)
     return replace(scenario, algorithm=algorithm, envelope=envelope), notes
 
@@ -275,14 +275,14 @@ def main(args) -> int:
     """Run ``cuebench live``."""
     from rich.console import Console
 
-    from scenarios.scenario import load_scenario
+    from scenarios.scenario import OutputSettings, load_scenario
     from scenarios.sources.live.packets import packet_format
     from scenarios.sources.live.receiver import parse_address
 
     console = Console(stderr=True)
     scenario = load_scenario(args.scenario, args.set)
     if args.no_record:
-        scenario = replace(scenario, record=False)
+        scenario = replace(scenario, output=OutputSettings(record=False))
     config = LiveConfig(stale_after_s=args.stale_after, park_after_s=args.park_after)
     host, port = parse_address(args.listen)
     with PacketReceiver(packet_format(args.format), host, port, config.resync_s) as receiver:

@@ -4,20 +4,30 @@ Definitions:
 
 - per channel: RMSE and Pearson correlation of the platform-perceived against the
   target-perceived motion, and the lag of the cross-correlation peak within +-2 s
-  (positive: the platform comes later). A channel where both signals are constant has
-  correlation 1 (nothing asked, nothing given); one constant against one varying, 0;
+  (positive: the platform comes later). The correlation ignores amplitude (a cue rendered
+  at half its size correlates as well as the full one), so beside it: the *gain*, the
+  least-squares slope of the platform on the target (both about their means; 1 renders
+  the full size, 0.5 half), and the *normalised error*, RMSE over the target's RMS (0 is
+  perfect, 1 as far off as not moving at all). A channel whose target is *idle* (its RMS
+  below :data:`IDLE_FRACTION` of the largest RMS among the channels of its kind, specific
+  forces or angular velocities, or below 1e-9) has no correlation, gain, normalised error
+  or lag: ``None`` in ``metrics.json``, "n/a" in tables. Where the target varies and the
+  platform does not, the correlation is 0;
 - per DOF, measured in the plant: the peak fraction of the Table 1 position, velocity and
   acceleration limits used; a *violation* is a measured value beyond its limit by more
   than :data:`VIOLATION_TOLERANCE` of the limit, counted as events (runs of consecutive
   steps) with their total duration; the safety envelope's interventions, likewise;
 - tilt rate: the larger of the measured roll and pitch rates; its peak, and the time it
-  spends above the tilt-rate threshold;
+  spends above the tilt-rate threshold (the rotation perception threshold,
+  :data:`cueing.vestibular.TILT_RATE_THRESHOLD_DEG_S`, a property of the driver, so the same
+  for every algorithm);
 - solver: solve time median, p99 and max, and the steps on fallback or hold;
 - the steps in which the plant's own workspace clamp had to change a setpoint.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -26,9 +36,9 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from cueing.vestibular import CHANNELS
+from cueing.vestibular import CHANNELS, TILT_RATE_THRESHOLD_DEG_S
 from platform_model.limits import DOF_NAMES, WorkspaceLimits
-from scenarios.outputs.trace import COLUMN_INDEX, read_column
+from scenarios.outputs.trace import read_column
 
 VIOLATION_TOLERANCE = 0.005
 """Relative excess over a Table 1 limit that counts as a violation (servo compliance) [-]."""
@@ -36,18 +46,25 @@ VIOLATION_TOLERANCE = 0.005
 MAX_LAG_S = 2.0
 """Largest lag searched in the cross-correlation [s]."""
 
-TILT_THRESHOLD_DEG_S = 3.0
-"""Rotation perception threshold used for the tilt-rate metric [deg/s] (a property of the
-driver, so the same for every algorithm)."""
+IDLE_FRACTION = 0.01
+"""A channel whose target RMS is below this fraction of the largest of its kind is idle [-]."""
+
 
 
 @dataclass(frozen=True)
 class ChannelMetrics:
-    """Tracking of one perception channel (units of the channel)."""
+    """Tracking of one perception channel (see the module docstring; ``None``: idle channel)."""
 
     rmse: float
-    correlation: float
-    lag_s: float
+    """Root-mean-square error of platform against target, perceived [m/s^2 or rad/s]."""
+    correlation: float | None
+    """Pearson correlation [-]."""
+    lag_s: float | None
+    """Lag of the cross-correlation peak, platform behind target [s]."""
+    gain: float | None = None
+    """Least-squares slope of the platform on the target [-]."""
+    normalised_error: float | None = None
+    """RMSE over the target's RMS [-]."""
 
 
 @dataclass(frozen=True)
@@ -105,12 +122,12 @@ class RunMetrics:
     scenario: dict = field(default_factory=dict)
 
 
-def _events(mask: np.ndarray, period_s: float) -> tuple[int, float]:
+def _events(mask: np.ndarray, control_period_s: float) -> tuple[int, float]:
     """Number of runs of True and their total duration."""
     if not mask.any():
         return 0, 0.0
     starts = np.count_nonzero(np.diff(mask.astype(np.int8), prepend=0) == 1)
-    return int(starts), float(mask.sum() * period_s)
+    return int(starts), float(mask.sum() * control_period_s)
 
 
 def correlation(a: np.ndarray, b: np.ndarray) -> float:
@@ -123,28 +140,35 @@ def correlation(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(a, b)[0, 1])
 
 
-def peak_lag(target: np.ndarray, platform: np.ndarray, period_s: float) -> float:
+def regression_gain(target: np.ndarray, platform: np.ndarray) -> float:
+    """Least-squares slope of ``platform`` on ``target``, both about their means [-] (0 for a constant target)."""
+    a = target - target.mean()
+    power = float(a @ a)
+    return float(a @ (platform - platform.mean()) / power) if power > 0 else 0.0
+
+
+def peak_lag(target: np.ndarray, platform: np.ndarray, control_period_s: float) -> float:
     """Lag of the cross-correlation peak of the platform behind the target [s]."""
     a, b = target - target.mean(), platform - platform.mean()
     if np.std(a) < 1e-12 or np.std(b) < 1e-12:
         return 0.0
     xcorr = signal.correlate(b, a, mode="full", method="fft")
     lags = signal.correlation_lags(len(b), len(a), mode="full")
-    window = np.abs(lags) <= int(round(MAX_LAG_S / period_s))
-    return float(lags[window][np.argmax(xcorr[window])] * period_s)
+    window = np.abs(lags) <= int(round(MAX_LAG_S / control_period_s))
+    return float(lags[window][np.argmax(xcorr[window])] * control_period_s)
 
 
-def _limit_use(values: np.ndarray, limit: float, period_s: float) -> LimitUse:
+def _limit_use(values: np.ndarray, limit: float, control_period_s: float) -> LimitUse:
     magnitude = np.abs(values)
-    count, duration = _events(magnitude > limit * (1.0 + VIOLATION_TOLERANCE), period_s)
+    count, duration = _events(magnitude > limit * (1.0 + VIOLATION_TOLERANCE), control_period_s)
     return LimitUse(float(magnitude.max() / limit) if len(values) else 0.0, count, duration)
 
 
 def compute_metrics(
     column: Callable[[str], np.ndarray],
     limits: WorkspaceLimits,
-    period_s: float,
-    tilt_rate_threshold_deg_s: float = TILT_THRESHOLD_DEG_S,
+    control_period_s: float,
+    tilt_rate_threshold_deg_s: float = TILT_RATE_THRESHOLD_DEG_S,
     *,
     finished: bool = True,
     fault: str | None = None,
@@ -161,7 +185,7 @@ def compute_metrics(
         its file without holding it all in memory.
     limits : WorkspaceLimits
         Table 1.
-    period_s : float
+    control_period_s : float
         Control period [s].
     tilt_rate_threshold_deg_s : float
         Rotation perception threshold for the tilt-rate metric [deg/s].
@@ -182,20 +206,29 @@ def compute_metrics(
     col = column
     n = len(col("time_s"))
     channels = {}
+    targets = {c: col(f"target_perceived_{c}") for c in CHANNELS}
+    rms = {c: float(np.sqrt(np.mean(v**2))) if n else 0.0 for c, v in targets.items()}
     for c in CHANNELS:
-        target, platform = col(f"target_perceived_{c}"), col(f"platform_perceived_{c}")
+        target, platform = targets[c], col(f"platform_perceived_{c}")
+        error = float(np.sqrt(np.mean((platform - target) ** 2))) if n else 0.0
+        kind = [rms[other] for other in CHANNELS if other[0] == c[0]]
+        if n < 2 or rms[c] < max(IDLE_FRACTION * max(kind), 1e-9):
+            channels[c] = ChannelMetrics(error, None, None)
+            continue
         channels[c] = ChannelMetrics(
-            rmse=float(np.sqrt(np.mean((platform - target) ** 2))) if n else 0.0,
-            correlation=correlation(target, platform) if n > 1 else 0.0,
-            lag_s=peak_lag(target, platform, period_s) if n > 1 else 0.0,
+            rmse=error,
+            correlation=correlation(target, platform),
+            lag_s=peak_lag(target, platform, control_period_s),
+            gain=regression_gain(target, platform),
+            normalised_error=error / rms[c],
         )
     dofs, total = {}, 0
     for i, d in enumerate(DOF_NAMES):
-        position = _limit_use(col(f"pos_{d}"), limits.position[i], period_s)
-        velocity = _limit_use(col(f"vel_{d}"), limits.velocity[i], period_s)
-        acceleration = _limit_use(col(f"acc_{d}"), limits.acceleration[i], period_s)
+        position = _limit_use(col(f"pos_{d}"), limits.position[i], control_period_s)
+        velocity = _limit_use(col(f"vel_{d}"), limits.velocity[i], control_period_s)
+        acceleration = _limit_use(col(f"acc_{d}"), limits.acceleration[i], control_period_s)
         total += position.violations + velocity.violations + acceleration.violations
-        events, duration = _events(col(f"envelope_{d}") > 0, period_s)
+        events, duration = _events(col(f"envelope_{d}") > 0, control_period_s)
         dofs[d] = DofMetrics(position, velocity, acceleration, events, duration)
     tilt = np.degrees(np.maximum(np.abs(col("vel_roll")), np.abs(col("vel_pitch"))))
     solve = col("solve_time_s")
@@ -205,7 +238,7 @@ def compute_metrics(
         dofs=dofs,
         peak_tilt_rate_deg_s=float(tilt.max()) if n else 0.0,
         tilt_rate_threshold_deg_s=tilt_rate_threshold_deg_s,
-        time_above_tilt_threshold_s=float(np.count_nonzero(tilt > tilt_rate_threshold_deg_s) * period_s),
+        time_above_tilt_threshold_s=float(np.count_nonzero(tilt > tilt_rate_threshold_deg_s) * control_period_s),
         solver=SolverMetrics(
             median_s=float(np.median(solve)) if n else 0.0,
             p99_s=float(np.percentile(solve, 99)) if n else 0.0,
@@ -214,7 +247,7 @@ def compute_metrics(
             hold_steps=int(np.count_nonzero(status == 2)),
         ),
         steps=n,
-        duration_s=n * period_s,
+        duration_s=n * control_period_s,
         total_violations=total,
         plant_clamp_steps=int(np.count_nonzero(col("plant_clamped"))),
         finished=finished,
@@ -224,22 +257,43 @@ def compute_metrics(
     )
 
 
-def metrics_from_trace(path: str | Path, limits: WorkspaceLimits, period_s: float, **kwargs) -> RunMetrics:
+def metrics_from_trace(path: str | Path, limits: WorkspaceLimits, control_period_s: float, **kwargs) -> RunMetrics:
     """:func:`compute_metrics` on a ``trace.parquet`` file, read column by column."""
-    return compute_metrics(lambda name: read_column(path, name), limits, period_s, **kwargs)
-
-
-def rows_column(rows: np.ndarray) -> Callable[[str], np.ndarray]:
-    """A column getter over in-memory trace rows (n, columns)."""
-    return lambda name: rows[:, COLUMN_INDEX[name]]
+    return compute_metrics(lambda name: read_column(path, name), limits, control_period_s, **kwargs)
 
 
 def is_finite(metrics: RunMetrics) -> bool:
     """Whether every number in the metrics is finite."""
     numbers = [metrics.peak_tilt_rate_deg_s, metrics.time_above_tilt_threshold_s]
     for ch in metrics.channels.values():
-        numbers += [ch.rmse, ch.correlation, ch.lag_s]
+        numbers += [v for v in (ch.rmse, ch.correlation, ch.lag_s, ch.gain, ch.normalised_error) if v is not None]
     for dof in metrics.dofs.values():
         numbers += [dof.position.peak_fraction, dof.velocity.peak_fraction, dof.acceleration.peak_fraction]
     numbers += [metrics.solver.median_s, metrics.solver.p99_s, metrics.solver.max_s]
     return all(math.isfinite(v) for v in numbers)
+
+
+def scaling_text(metrics: RunMetrics) -> str:
+    """One line on the vehicle-to-target scaling the run used (from its scenario summary)."""
+    scaling = metrics.scenario.get("scaling", {})
+    gain = ", ".join(f"{g:g}" for g in scaling.get("gain", ()))
+    limit = scaling.get("limit")
+    limit_text = "none" if limit is None else ", ".join(f"{v:g}" for v in limit) + " m/s^2 or rad/s"
+    return f"scaling of f_x, f_y, f_z, w_x, w_y, w_z: gain ({gain}), limit ({limit_text})"
+
+
+def metrics_from_dict(data: dict) -> RunMetrics:
+    """The :class:`RunMetrics` of a ``metrics.json`` (as written by the runner)."""
+    dofs = {
+        name: DofMetrics(*(LimitUse(**d[q]) for q in ("position", "velocity", "acceleration")),
+                         d["envelope_interventions"], d["envelope_time_s"])
+        for name, d in data["dofs"].items()
+    }
+    fields = {f.name for f in dataclasses.fields(RunMetrics)} - {"channels", "dofs", "solver", "notes"}
+    return RunMetrics(
+        channels={name: ChannelMetrics(**c) for name, c in data["channels"].items()},
+        dofs=dofs,
+        solver=SolverMetrics(**data["solver"]),
+        notes=tuple(data.get("notes", ())),
+        **{k: v for k, v in data.items() if k in fields},
+    )

@@ -15,13 +15,14 @@ from platform_model.limits import DOF_NAMES
 from scenarios.apps.live import run_live
 from scenarios.apps.replay_udp import replay
 from scenarios.apps.run import run_scenario
-from scenarios.scenario import load_scenario
+from scenarios.scenario import OutputSettings, load_scenario
 from scenarios.sources.lap import LapFile
 from scenarios.sources.live.packets import packet_format
 from scenarios.sources.live.receiver import PacketReceiver
 from scenarios.sources.live.target import FeedState
 
 SCENARIO = replace(load_scenario("lap"), name="live-test")
+QUIET = replace(SCENARIO, output=OutputSettings(record=False))
 
 
 def in_background(started, *work):
@@ -44,7 +45,7 @@ def tables(out):
 def test_a_replayed_lap_is_cued_live_like_offline(tmp_path, telemetry):
     path = telemetry("forza-laguna-seca", "laguna-seca.csv")
     lap = LapFile(str(path), "forza", duration_s=20.0)
-    offline = run_scenario(replace(SCENARIO, source=lap, record=False), tmp_path / "offline")
+    offline = run_scenario(replace(QUIET, source=lap), tmp_path / "offline")
     fmt, started = packet_format("forza"), threading.Event()
     with PacketReceiver(fmt) as receiver:
         sender = in_background(started, lambda: replay(lap.read().motion, fmt, receiver.address))
@@ -84,7 +85,7 @@ def test_a_stopped_sender_parks_the_platform_and_a_resumed_one_reengages_smoothl
             replay(first, fmt, receiver.address)
 
         sender = in_background(started, start, resume)
-        result = run_live(replace(SCENARIO, record=False), receiver, tmp_path, duration_s=14.5, started=started)
+        result = run_live(QUIET, receiver, tmp_path, duration_s=14.5, started=started)
         sender.join(30)
     trace, live = tables(tmp_path)
     metrics = json.loads((tmp_path / "metrics.json").read_text())
@@ -143,7 +144,7 @@ def test_bad_reordered_and_flooded_packets_are_counted_and_dropped(tmp_path):
                     sock.sendto(packet, receiver.address)
 
         sender = in_background(started, send)
-        result = run_live(replace(SCENARIO, record=False), receiver, tmp_path, duration_s=3.0, started=started)
+        result = run_live(QUIET, receiver, tmp_path, duration_s=3.0, started=started)
         sender.join(30)
     counters = json.loads((tmp_path / "metrics.json").read_text())["live"]["counters"]
     for key, count in expected.items():

@@ -54,7 +54,7 @@ def test_a_packet_maps_like_a_csv_row_of_the_importer(tmp_path):
     values = {"AccelerationX": 1.2, "AccelerationY": -0.3, "AccelerationZ": 4.0, "AngularVelocityX": 0.05,
               "AngularVelocityY": -0.6, "AngularVelocityZ": 0.02, "Pitch": 0.03, "Roll": -0.04}
     header = ["TimestampMS", *values]
-    rows = [[1000 + 10 * k, *values.values()] for k in range(3)]
+    rows = [[1000 + 10 * k, *values.values()] for k in range(20)]
     path = tmp_path / "forza.csv"
     path.write_text(",".join(header) + "\n" + "\n".join(",".join(str(v) for v in r) for r in rows) + "\n")
     from_file = read_lap(path, FORZA).motion.stimulus[0]

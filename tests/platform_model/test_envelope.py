@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 
 from platform_model.build import build_model
+from platform_model.checks import ConfigError
+from platform_model.envelope import EnvelopeConfig, SafetyEnvelope
 from platform_model.kinematics import RigKinematics
 from platform_model.limits import TABLE_1
 from platform_model.workspace import WorkspaceClamp
-from scenarios.envelope import EnvelopeConfig, SafetyEnvelope
-from scenarios.errors import InputError
 
 T = 0.01
 
@@ -27,7 +27,7 @@ def run(env, requests, rates=None):
     for k, request in enumerate(requests):
         out = env.filter(request, np.zeros(6) if rates is None else rates[k])
         poses.append(out.pose)
-        out_rates.append(out.rate)
+        out_rates.append(out.pose_rate)
     return np.array(poses), np.array(out_rates)
 
 
@@ -64,7 +64,7 @@ def test_a_request_inside_the_envelope_passes_unchanged(clamp):
         out = env.filter(pose, rate)
         assert not out.intervened.any()
         np.testing.assert_array_equal(out.pose, pose)
-        np.testing.assert_array_equal(out.rate, rate)
+        np.testing.assert_array_equal(out.pose_rate, rate)
 
 
 def test_a_step_request_is_approached_within_limits_without_overshoot(clamp):
@@ -130,7 +130,7 @@ def test_an_unreachable_combination_is_braked_at_the_strokes(clamp):
 
 
 def test_config_is_checked():
-    with pytest.raises(InputError):
+    with pytest.raises(ConfigError):
         EnvelopeConfig(velocity_fraction=1.5)
-    with pytest.raises(InputError):
+    with pytest.raises(ConfigError):
         EnvelopeConfig(hold_fault_s=0.0)

@@ -2,10 +2,10 @@ import numpy as np
 import pytest
 
 from platform_model.build import build_model
+from platform_model.envelope import EnvelopeConfig, SafetyEnvelope
 from platform_model.kinematics import RigKinematics
 from platform_model.limits import TABLE_1
 from platform_model.workspace import WorkspaceClamp
-from scenarios.envelope import EnvelopeConfig, SafetyEnvelope
 
 T = 0.01
 
