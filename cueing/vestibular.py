@@ -29,6 +29,7 @@ import control as ct
 import numpy as np
 from scipy import signal
 
+from cueing.filterbank import FilterBank
 from platform_model.checks import require_positive
 from platform_model.constants import GRAVITY
 
@@ -37,6 +38,11 @@ CHANNELS: tuple[str, ...] = ("f_x", "f_y", "f_z", "w_x", "w_y", "w_z")
 
 REST_STIMULUS = np.array([0.0, 0.0, GRAVITY, 0.0, 0.0, 0.0])
 """The stimulus of a head at rest, upright: 1 g up, no rotation."""
+
+TILT_RATE_THRESHOLD_DEG_S = 3.0
+"""Rotation perception threshold for tilt [deg/s]: a roll or pitch rate below it is not felt as
+rotation, so tilt coordination stays below it. The one value in cuebench: the MPC's tilt-rate limit,
+the washout's rate limit (both keep a 5 % margin below it) and the tilt-rate metric read it here."""
 
 
 
@@ -129,6 +135,29 @@ class VestibularParameters:
         return [organ.transfer_function() for organ in organs]
 
 
+TELBAN_CARDULLO = VestibularParameters()
+"""The default set: Telban & Cardullo (2005), the seed paper's model (canals T1 5.73 s, T2 80 s on
+every axis; otoliths K 0.4, T1 10 s, T2 5 s, T3 0.016 s)."""
+
+REID_NAHON = VestibularParameters(
+    otolith_x=OtolithParameters(0.4, 13.2, 5.33, 0.66),
+    otolith_y=OtolithParameters(0.4, 13.2, 5.33, 0.66),
+    otolith_z=OtolithParameters(0.4, 13.2, 5.33, 0.66),
+    canal_x=CanalParameters(6.1, 30.0),
+    canal_y=CanalParameters(5.3, 30.0),
+    canal_z=CanalParameters(10.2, 30.0),
+)
+"""A second published set, to judge with a model the controller does not share: the one Reid &
+Nahon (1985, UTIAS Report 296) tabulate for washout design. Otoliths of Young & Meiry (1968),
+``0.4 (1 + 13.2 s) / ((1 + 5.33 s)(1 + 0.66 s))``: far less bandwidth than Telban & Cardullo's
+0.016 s lag. Canals with per-axis long time constants (roll 6.1 s, pitch 5.3 s, yaw 10.2 s) and
+a 30 s adaptation; their 0.1 s short lag acts above 10 rad/s and is outside this model's
+structure (two time constants), so it is left out."""
+
+VESTIBULAR_SETS: dict[str, VestibularParameters] = {"telban-cardullo": TELBAN_CARDULLO, "reid-nahon": REID_NAHON}
+"""The published parameter sets by name; the first is the one the controllers and targets use."""
+
+
 def realise(tf: ct.TransferFunction) -> ct.StateSpace:
     """State-space realisation of a SISO transfer function (controllable canonical form).
 
@@ -201,8 +230,7 @@ class StreamingPerception:
     """
 
     def __init__(self, control_period_s: float, params: VestibularParameters = VestibularParameters()) -> None:
-        self._filters = [_left_limit_filter(tf, control_period_s) for tf in params.transfer_functions()]
-        self._state: list[np.ndarray] | None = None
+        self._bank = FilterBank([_left_limit_filter(tf, control_period_s) for tf in params.transfer_functions()])
 
     def process(self, stimulus: np.ndarray) -> np.ndarray:
         """Perceive the next chunk.
@@ -222,12 +250,18 @@ class StreamingPerception:
         if stimulus.ndim != 2 or stimulus.shape[1] != len(CHANNELS):
             raise ValueError(f"stimulus must have shape (N, {len(CHANNELS)}), got {stimulus.shape}")
         relative = stimulus - REST_STIMULUS
-        if self._state is None:
-            self._state = [signal.lfilter_zi(num, den) * relative[0, i] for i, (num, den) in enumerate(self._filters)]
-        out = np.empty_like(relative)
-        for i, (num, den) in enumerate(self._filters):
-            out[:, i], self._state[i] = signal.lfilter(num, den, relative[:, i], zi=self._state[i])
-        return out
+        if not self._bank.started:
+            self._bank.start(relative[0])
+        return self._bank.process(relative)
+
+    def step(self, stimulus: np.ndarray) -> np.ndarray:
+        """Perceive one sample, (6,) -> (6,): the same recursion as :meth:`process`, without a
+        scipy call per channel (live mode runs it every control step). The first sample, like
+        the first chunk, sets the initial steady state."""
+        relative = np.asarray(stimulus, dtype=float) - REST_STIMULUS
+        if not self._bank.started:
+            self._bank.start(relative)
+        return self._bank.step(relative)
 
 
 def perceive(

@@ -77,7 +77,7 @@ class Plant(Protocol):
 
 @runtime_checkable
 class AlgorithmSpec(Protocol):
-    """A specification that builds a cueing algorithm for a workspace (``MpcSpec``, ``WashoutSpec``).
+    """A specification that builds a cueing algorithm for a workspace (:class:`scenarios.algorithms.AlgorithmSpec`).
 
     As the scenario's ``algorithm``, its ``reference_point`` (``"eye"`` or ``"pivot"``) says
     which point it plans; a specification without one plans the eye.

@@ -41,14 +41,15 @@ import numpy as np
 
 from cueing.mpc.config import MpcConfig
 from cueing.mpc.controller import MpcCueing
-from cueing.mpc.solvers import BACKENDS, QPStatus, available_backends
+from cueing.mpc.solvers import BACKENDS, QPStatus, available_backends, resolve_backend
 from platform_model.ideal import IdealPlant
 from platform_model.limits import ReferenceWorkspace
 from platform_model.reference_point import ReferencePoint
+from scenarios.algorithms import AlgorithmSpec
 from scenarios.apps.run import run_scenario
 from scenarios.loop import ClosedLoop, build_loop, planning_workspace
 from scenarios.outputs.trace import read_column
-from scenarios.scenario import MpcSpec, Scenario, load_scenario
+from scenarios.scenario import Scenario, load_scenario
 
 
 class _Recorder:
@@ -83,11 +84,11 @@ class _RecordedMpc:
     """The scenario's MPC with its backend wrapped in a :class:`_Recorder` (an algorithm
     specification for :func:`scenarios.loop.build_loop`)."""
 
-    spec: MpcSpec
+    spec: AlgorithmSpec
     recorders: list = field(default_factory=list)
 
     def build(self, workspace: ReferenceWorkspace, control_period_s: float) -> MpcCueing:
-        recorder = _Recorder(BACKENDS[self.spec.backend_name]())
+        recorder = _Recorder(BACKENDS[resolve_backend(self.spec.config.backend)]())
         self.recorders.append(recorder)
         return MpcCueing(self.spec.config, workspace, recorder)
 
@@ -99,7 +100,7 @@ def _lap(duration_s: float | None, *sets: str) -> Scenario:
 def mpc_in_the_loop(backend: str, duration_s: float | None) -> dict:
     """Section 1: make_step timing in the closed loop with the plant (the MPC of a default
     run: built by :func:`scenarios.loop.build_loop`, inside the envelope's limits)."""
-    loop = build_loop(_lap(duration_s, "output.record=false", f"algorithm.backend={backend}"))
+    loop = build_loop(_lap(duration_s, "output.record=false", f"algorithm.mpc.backend={backend}"))
     loop.reset()
     records = [loop.step() for _ in range(loop.steps)]
     qp = loop.algorithm.qp

@@ -19,6 +19,7 @@ import numpy as np
 
 from platform_model.constants import GRAVITY
 from scenarios.errors import InputError
+from scenarios.sources.motion import MIN_SAMPLES
 
 GAP_FACTOR = 3.0
 """An interval longer than this many median intervals is a gap [-]."""
@@ -56,10 +57,14 @@ def check_time(time_s: np.ndarray, source: str, column: str, lines: list[int]) -
     Raises
     ------
     InputError
-        Too few samples, duplicated or decreasing time stamps, or a gap too long to repair.
+        Too few samples (:data:`MIN_SAMPLES`), duplicated or decreasing time stamps, or a gap too long to repair.
     """
-    if len(time_s) < 2:
-        raise InputError("fewer than two samples", source=source, fix="a lap needs at least two time stamps")
+    if len(time_s) < MIN_SAMPLES:
+        raise InputError(
+            f"only {len(time_s)} samples: too short to resample (the low-pass filter needs at least {MIN_SAMPLES})",
+            source=source, column=column, row=lines[-1] if len(lines) else None,
+            fix=f"give at least {MIN_SAMPLES} rows (a lap is normally thousands; check that the file is complete)",
+        )
     dt = np.diff(time_s)
     bad = np.flatnonzero(dt <= 0.0)
     if bad.size:
@@ -159,3 +164,22 @@ def check_motion(time_s: np.ndarray, specific_force: np.ndarray, angular_velocit
         k = int(np.argmax(np.abs(angular_velocity[:, i])))
         if abs(angular_velocity[k, i]) > MAX_ANGULAR_VELOCITY:
             raise InputError(f"angular velocity w_{axis} of {angular_velocity[k, i]:.1f} rad/s at t = {time_s[k]:.2f} s is beyond any car body", source=source, fix="lower the amplitude (10 rad/s at most)")
+
+
+def plausible(specific_force: np.ndarray, angular_velocity: np.ndarray) -> np.ndarray:
+    """Which samples are finite and inside the bounds of :func:`check_motion` (for live packets).
+
+    Parameters
+    ----------
+    specific_force, angular_velocity : numpy.ndarray
+        (N, 3) each [m/s^2, rad/s], specific force with gravity.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) bool: True where every channel is finite, ``|f - (0, 0, 9.81)|`` is within
+        :data:`MAX_ACCELERATION` per axis and ``|w|`` within :data:`MAX_ANGULAR_VELOCITY`.
+    """
+    relative = np.abs(np.asarray(specific_force, dtype=float) - np.array([0.0, 0.0, 9.81]))
+    rates = np.abs(np.asarray(angular_velocity, dtype=float))
+    return (relative <= MAX_ACCELERATION).all(axis=1) & (rates <= MAX_ANGULAR_VELOCITY).all(axis=1)

@@ -7,10 +7,11 @@ import pyarrow.parquet as pq
 import pytest
 
 from cueing.mpc.controller import MpcCueing
-from cueing.mpc.solvers import BACKENDS
+from cueing.mpc.solvers import BACKENDS, resolve_backend
 from scenarios.apps.bench import _recorded_qps, backends_on_identical_qps, dump_qps
 from scenarios.apps.run import run_scenario
-from scenarios.scenario import MpcSpec, load_scenario
+from scenarios.algorithms import AlgorithmSpec
+from scenarios.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -50,11 +51,12 @@ def test_the_dumped_qps_reload_and_their_solutions_satisfy_their_constraints(rec
 class _Mpc:
     """The scenario's MPC, composed or plain (an algorithm specification for build_loop)."""
 
-    spec: MpcSpec
+    spec: AlgorithmSpec
     composed: bool
 
     def build(self, workspace, period_s):
-        return MpcCueing(self.spec.config, workspace, BACKENDS[self.spec.backend_name](), composed=self.composed)
+        solver = BACKENDS[resolve_backend(self.spec.config.backend)]()
+        return MpcCueing(self.spec.config, workspace, solver, composed=self.composed)
 
 
 def test_the_composed_step_gives_the_plain_closed_loop_trace(tmp_path):

@@ -1,13 +1,16 @@
-"""Unit tests of scenarios.outputs.metrics on constructed traces with known answers."""
+"""Unit tests of scenarios.outputs.metrics on constructed traces with known answers: limits,
+correlation, the gain-aware tracking metrics, idle channels, lag, tilt rate, solver, metrics.json."""
 
+import json
 import math
+from dataclasses import asdict
 
 import numpy as np
 import pytest
 
 from cueing.vestibular import CHANNELS
 from platform_model.limits import DOF_NAMES, TABLE_1
-from scenarios.outputs.metrics import VIOLATION_TOLERANCE, compute_metrics, correlation, peak_lag
+from scenarios.outputs.metrics import VIOLATION_TOLERANCE, compute_metrics, correlation, metrics_from_dict, peak_lag
 
 PERIOD = 0.01
 N = 1000
@@ -60,9 +63,36 @@ def test_correlation_rmse_and_an_idle_channel_on_known_signals():
     assert fx.correlation == pytest.approx(1.0) and fx.rmse == pytest.approx(0.5 * rms)
     assert fy.correlation == pytest.approx(-1.0) and fy.rmse == pytest.approx(2.0 * rms)
     assert fz.correlation == 0.0 and fz.rmse == pytest.approx(rms)
-    idle = metrics.channels["w_z"]  # nothing asked, nothing given
-    assert idle.correlation == 1.0 and idle.rmse == 0.0 and idle.lag_s == 0.0
+    assert fx.gain == pytest.approx(0.5) and fy.gain == pytest.approx(-1.0) and fz.gain == 0.0
+    assert fx.normalised_error == pytest.approx(0.5) and fz.normalised_error == pytest.approx(1.0)
+    idle = metrics.channels["w_z"]  # nothing asked, nothing given: n/a, not a perfect score
+    assert (idle.correlation, idle.gain, idle.normalised_error, idle.lag_s) == (None, None, None, None)
+    assert idle.rmse == 0.0
     assert set(metrics.channels) == set(CHANNELS)
+
+
+def test_gain_sees_the_amplitude_that_correlation_ignores():
+    wave = np.sin(np.arange(N) * PERIOD * 2 * np.pi * 0.5)
+    half = compute_metrics(constructed_trace(target_perceived_f_x=wave, platform_perceived_f_x=0.5 * wave),
+                           TABLE_1, PERIOD).channels["f_x"]
+    full = compute_metrics(constructed_trace(target_perceived_f_x=wave, platform_perceived_f_x=wave),
+                           TABLE_1, PERIOD).channels["f_x"]
+    assert half.correlation == pytest.approx(1.0) and full.correlation == pytest.approx(1.0)
+    assert half.gain == pytest.approx(0.5, abs=1e-12) and full.gain == pytest.approx(1.0, abs=1e-12)
+    assert half.normalised_error == pytest.approx(0.5, abs=1e-12) and full.normalised_error < 1e-12
+
+
+def test_idle_channels_report_none_not_a_perfect_or_zero_score():
+    wave = np.sin(np.arange(N) * PERIOD)
+    columns = {"target_perceived_f_x": wave, "target_perceived_f_y": 0.005 * wave, "target_perceived_w_z": 0.1 * wave,
+               "platform_perceived_f_y": 0.1 * wave}
+    metrics = compute_metrics(constructed_trace(**columns), TABLE_1, PERIOD)
+    for c in ("f_y", "f_z", "w_x", "w_y"):  # below 1 % of f_x, zero; zero against w_z
+        ch = metrics.channels[c]
+        assert (ch.correlation, ch.gain, ch.normalised_error, ch.lag_s) == (None, None, None, None), c
+    assert metrics.channels["f_y"].rmse > 0  # the platform still moved: the error is reported
+    assert metrics.channels["w_z"].correlation == 0.0  # asked and not given: a real zero
+    assert metrics_from_dict(json.loads(json.dumps(asdict(metrics)))) == metrics
 
 
 @pytest.mark.parametrize("delay_steps", [12, -7])
