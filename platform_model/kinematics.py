@@ -208,13 +208,41 @@ class RigKinematics:
         return positions, jac
 
     @staticmethod
+    def jack_inverse(jacobian: np.ndarray) -> tuple[tuple[float, float, float], ...]:
+        """Inverse of the 3 x 3 jack block of a Jacobian from :meth:`evaluate`, written out
+        (no LAPACK call: a threaded BLAS costs more than the arithmetic and competes with
+        parallel runs).
+
+        Parameters
+        ----------
+        jacobian : numpy.ndarray
+            (6, 6) matrix J with ``d(actuators) = J d(pose)``.
+
+        Returns
+        -------
+        tuple
+            The rows for z [m], roll and pitch [rad] of ``J^-1`` in the jack columns: three
+            3-tuples of floats [m/m, rad/m].
+        """
+        (a, b, c), (d, e, f), (g, h, i) = jacobian[3:, 2:5].tolist()
+        cofactor = (e * i - f * h, f * g - d * i, d * h - e * g)
+        det = a * cofactor[0] + b * cofactor[1] + c * cofactor[2]
+        if not abs(det) > 1e-12:
+            raise ValueError("the jack Jacobian is singular")
+        k = 1.0 / det
+        return (
+            (k * cofactor[0], k * (c * h - b * i), k * (b * f - c * e)),
+            (k * cofactor[1], k * (a * i - c * g), k * (c * d - a * f)),
+            (k * cofactor[2], k * (b * g - a * h), k * (a * e - b * d)),
+        )
+
+    @staticmethod
     def inverse_jacobian(jacobian: np.ndarray) -> np.ndarray:
         """Inverse of a Jacobian from :meth:`evaluate`, by its structure.
 
         Surge, sway and yaw drive their DOFs directly; the jacks depend on (z, roll, pitch)
         only. The inverse is therefore the identity on the first three and the inverse of the
-        3 x 3 jack block, written out (no LAPACK call: a threaded BLAS costs more than the
-        arithmetic and competes with parallel runs).
+        3 x 3 jack block (:meth:`jack_inverse`).
 
         Parameters
         ----------
@@ -226,16 +254,8 @@ class RigKinematics:
         numpy.ndarray
             (6, 6) matrix with ``d(pose) = J^-1 d(actuators)``.
         """
-        (a, b, c), (d, e, f), (g, h, i) = jacobian[3:, 2:5].tolist()
-        cofactor = (e * i - f * h, f * g - d * i, d * h - e * g)
-        det = a * cofactor[0] + b * cofactor[1] + c * cofactor[2]
-        if not abs(det) > 1e-12:
-            raise ValueError("the jack Jacobian is singular")
-        k = 1.0 / det
         inverse = _INVERSE_FRAME.copy()
-        inverse[2, 3], inverse[2, 4], inverse[2, 5] = k * cofactor[0], k * (c * h - b * i), k * (b * f - c * e)
-        inverse[3, 3], inverse[3, 4], inverse[3, 5] = k * cofactor[1], k * (a * i - c * g), k * (c * d - a * f)
-        inverse[4, 3], inverse[4, 4], inverse[4, 5] = k * cofactor[2], k * (b * g - a * h), k * (a * e - b * d)
+        inverse[2, 3:], inverse[3, 3:], inverse[4, 3:] = RigKinematics.jack_inverse(jacobian)
         return inverse
 
     def jacobian(self, pose: np.ndarray) -> np.ndarray:

@@ -24,7 +24,7 @@ import numpy as np
 
 from platform_model.build import build_model
 from platform_model.config import PlantConfig
-from platform_model.kinematics import RigKinematics
+from platform_model.kinematics import _INVERSE_FRAME, RigKinematics
 from platform_model.limits import TABLE_1, WorkspaceLimits
 from platform_model.rig import ACTUATORS, DOF_JOINTS, JACKS, MOVING_BODIES, SENSORS
 from platform_model.workspace import ClampReport, WorkspaceClamp
@@ -153,6 +153,10 @@ class PlatformPlant:
         self._kv = -model.actuator_biasprm[self._actuators, 2]
         self._mass = np.zeros((model.nv, model.nv))
         self._joint_order = np.argsort(self._qpos)  # qpos = pose[_joint_order]
+        # J^-1 with its rows in the joints' order, built in place: the frame (surge, sway, yaw) and
+        # the rows of z, roll and pitch
+        self._joint_inverse_frame = _INVERSE_FRAME[self._joint_order]
+        self._jack_rows = tuple(int(self._qpos[dof]) for dof in (2, 3, 4))
         self._compliance = 1.0 / self._kp
         self._damping = self._kv * self._compliance  # kv / kp [s]
         self._reference_data = mujoco.MjData(model)  # the rig at the setpoint (feedforward)
@@ -290,7 +294,9 @@ class PlatformPlant:
         """
         # f_a = J^-T (M J^-1 a + c) = M_a a + c_a, in the joints' order (the rows of J^-1 permuted)
         model, ref, order = self.model, self._reference_data, self._joint_order
-        inverse = self.kinematics.inverse_jacobian(jacobian)[order]
+        inverse = self._joint_inverse_frame.copy()
+        z, roll, pitch = self._jack_rows
+        inverse[z, 3:], inverse[roll, 3:], inverse[pitch, 3:] = self.kinematics.jack_inverse(jacobian)
         ref.qpos[:] = pose[order]  # the DOF joints are the pose coordinates
         ref.qvel[:] = inverse @ actuator_rate
         mujoco.mj_fwdPosition(model, ref)
