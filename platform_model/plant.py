@@ -139,8 +139,8 @@ class PlatformPlant:
         if [adr["angular_velocity"], adr["orientation"]] != [start + 3, start + 6]:
             raise ValueError("rig.xml must list the eye sensors together: accelerometer, gyro, framequat")
         self._sensor_span = slice(start, start + 10)
-        if list(self._actuators) != list(range(len(ACTUATORS))):
-            raise ValueError("rig.xml must declare the actuators in the order of platform_model.rig.ACTUATORS")
+        if list(self._actuators) != list(range(model.nu)):
+            raise ValueError("rig.xml must declare only the actuators of platform_model.rig.ACTUATORS, in that order")
         self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
         self._leg_sites = np.array([[model.site(f"{j}_base").id, model.site(f"{j}_top").id] for j in JACKS])
         self._substeps = config.substeps
@@ -346,14 +346,14 @@ class PlatformPlant:
         """Measured state now."""
         data = self.data
         eye = data.sensordata[self._sensor_span].copy()
-        n = len(ACTUATORS)
+        dof = self._dof  # take, not fancy indexing: the same copy for less (this runs every period)
         return PlantState(  # positional, in the field order: time, pose, rate, acceleration, actuators, eye
-            float(data.time),
-            data.qpos[self._qpos],
-            data.qvel[self._dof],
-            data.qacc[self._dof],
-            data.actuator_length[:n].copy(),
-            data.actuator_force[:n].copy(),
+            data.time,
+            data.qpos.take(self._qpos),
+            data.qvel.take(dof),
+            data.qacc.take(dof),
+            data.actuator_length.copy(),  # the rig's only actuators (checked at construction)
+            data.actuator_force.copy(),
             eye[0:3],
             eye[3:6],
             eye[6:10],
