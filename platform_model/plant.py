@@ -148,7 +148,14 @@ class PlatformPlant:
         # with the knots (q0, v0, q1, v1): the period is folded into the basis
         value, slope, curvature = _hermite_basis(self._substeps)
         period = config.control_period_s
-        self._curve = np.vstack([value, slope / period, curvature / period**2]) * np.array([1.0, period, 1.0, period])
+        knot_scale = np.array([1.0, period, 1.0, period])
+        # the targets as one product: [value, velocity, acceleration, 1] of the curve at the substeps
+        # (substeps, 13) on the stacked knots [K; K kv/kp; K M_a/kp; c_a/kp] (13, 6), K = (q0, v0, q1, v1):
+        # the feedforward is linear in the knots, so it is folded into them (4 rows each, not 10)
+        self._curve = np.hstack(
+            [value * knot_scale, slope / period * knot_scale, curvature / period**2 * knot_scale,
+             np.ones((self._substeps, 1))]
+        )
         self._kp = model.actuator_gainprm[self._actuators, 0].copy()
         self._kv = -model.actuator_biasprm[self._actuators, 2]
         self._mass = np.zeros((model.nv, model.nv))
@@ -161,8 +168,7 @@ class PlatformPlant:
         self._damping = self._kv * self._compliance  # kv / kp [s]
         self._reference_data = mujoco.MjData(model)  # the rig at the setpoint (feedforward)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
-        self._knots = np.zeros((4, len(ACTUATORS)))
-        self._curve_points = np.zeros((3 * self._substeps, len(ACTUATORS)))
+        self._stacked_knots = np.zeros((13, len(ACTUATORS)))
         self._sensor_flag = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self._last_target = np.zeros(len(ACTUATORS))
         self._last_rate = np.zeros(len(ACTUATORS))
@@ -245,29 +251,22 @@ class PlatformPlant:
                 pose_rate = np.where(report.position_clamped, 0.0, pose_rate)
             rate = jacobian @ pose_rate
             start_rate = self._last_rate
-        knots, n = self._knots, self._substeps
-        knots[0], knots[1], knots[2], knots[3] = self._last_target, start_rate, target, rate
-        points = np.matmul(self._curve, knots, out=self._curve_points)  # value, velocity, acceleration
+        stacked = self._stacked_knots
+        stacked[0], stacked[1], stacked[2], stacked[3] = self._last_target, start_rate, target, rate
         targets = self._targets
         if self.config.feedforward:
-            offsets = self._feedforward(report.applied, rate, jacobian, points[n : 2 * n], points[2 * n :])
-            np.add(points[:n], offsets, out=targets)
+            self._feedforward(report.applied, rate, jacobian)
+            np.matmul(self._curve, stacked, out=targets)
         else:
-            targets[:] = points[:n]
+            np.matmul(self._curve[:, :4], stacked[:4], out=targets)
         np.minimum(np.maximum(targets, self._ctrl_low, out=targets), self._ctrl_high, out=targets)
         self._last_target = target
         self._last_rate = rate
         return report
 
-    def _feedforward(
-        self,
-        pose: np.ndarray,
-        actuator_rate: np.ndarray,
-        jacobian: np.ndarray,
-        velocity: np.ndarray,
-        acceleration: np.ndarray,
-    ) -> np.ndarray:
-        """Target offsets of the inverse-dynamics feedforward (:class:`PlantConfig`).
+    def _feedforward(self, pose: np.ndarray, actuator_rate: np.ndarray, jacobian: np.ndarray) -> None:
+        """The inverse-dynamics feedforward (:class:`PlantConfig`), folded into the knots: rows
+        4 to 12 of the stacked knots, from the knots in rows 0 to 3.
 
         The dynamics are evaluated at the setpoint, not at the measured state: the drives
         act on this setpoint one transport delay from now, when the rig is there.
@@ -280,17 +279,15 @@ class PlatformPlant:
             The actuator target rates there, (6,) [m/s, rad/s].
         jacobian : numpy.ndarray
             d(actuator lengths)/d(pose) there, (6, 6).
-        velocity, acceleration : numpy.ndarray
-            Reference actuator velocities and accelerations at the substeps, (substeps, 6)
-            [m/s, rad/s; m/s^2, rad/s^2].
 
-        Returns
-        -------
-        numpy.ndarray
-            ``(kv v + J^-T (M J^-1 a + c)) / kp`` per substep, (substeps, 6) [m, rad]:
-            ``J^-T M J^-1`` is the mass matrix in actuator coordinates and ``c`` the
-            Coriolis and centrifugal forces of the DOF joints (gravity is compensated on the
-            moving bodies).
+        Notes
+        -----
+        The target offset per substep is ``(kv v + J^-T (M J^-1 a + c)) / kp`` [m, rad], ``v``
+        and ``a`` the curve's velocity and acceleration there: ``J^-T M J^-1`` is the mass
+        matrix in actuator coordinates and ``c`` the Coriolis and centrifugal forces of the DOF
+        joints (gravity is compensated on the moving bodies). ``v`` and ``a`` are the knots
+        through the curve's derivatives, so the rows written are ``K kv/kp``, ``K M_a/kp`` and
+        ``c_a/kp`` (``K`` the four knots).
         """
         # f_a = J^-T (M J^-1 a + c) = M_a a + c_a, in the joints' order (the rows of J^-1 permuted)
         model, ref, order = self.model, self._reference_data, self._joint_order
@@ -302,14 +299,12 @@ class PlatformPlant:
         mujoco.mj_fwdPosition(model, ref)
         mujoco.mj_fwdVelocity(model, ref)
         mujoco.mj_fullM(model, ref, self._mass)
-        transpose = inverse.T
-        mass = transpose @ (self._mass @ inverse)  # M_a, symmetric
-        bias = transpose @ (ref.qfrc_bias - ref.qfrc_gravcomp)  # c_a
-        force = acceleration @ mass  # one row per substep (M_a a)^T
-        force += bias
-        force *= self._compliance
-        force += velocity * self._damping
-        return force
+        stacked = self._stacked_knots
+        knots = stacked[:4]
+        np.multiply(knots, self._damping, out=stacked[4:8])
+        scaled = inverse * self._compliance  # J^-1 with its columns over kp
+        np.matmul(knots, inverse.T @ (self._mass @ scaled), out=stacked[8:12])  # K M_a / kp
+        np.matmul(scaled.T, ref.qfrc_bias - ref.qfrc_gravcomp, out=stacked[12])  # c_a / kp
 
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""
