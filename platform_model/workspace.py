@@ -71,6 +71,7 @@ class WorkspaceClamp:
         self._bounds = tuple(float(b) for b in limits.position)
         self._kinematics = kinematics
         self._half_stroke = half_stroke_m
+        self._neutral = tuple(float(v) for v in kinematics.neutral_lengths)  # plain floats for contains
 
     @property
     def kinematics(self) -> RigKinematics:
@@ -97,8 +98,9 @@ class WorkspaceClamp:
         for v, b in zip(pose, self._bounds):
             if not -b <= v <= b:
                 return False
-        s, neutral = self._half_stroke, self._kinematics.neutral_lengths
-        return all(-s <= length - l0 <= s for length, l0 in zip(jack_lengths, neutral))
+        s, (n0, n1, n2) = self._half_stroke, self._neutral
+        l0, l1, l2 = jack_lengths
+        return -s <= l0 - n0 <= s and -s <= l1 - n1 <= s and -s <= l2 - n2 <= s
 
     def within_strokes(self, pose: np.ndarray) -> bool:
         """True when every jack extension for ``pose`` is inside its stroke."""
