@@ -133,6 +133,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--dump-qp", metavar="FILE.npz", help="write the QPs of a default-lap run for other solvers")
     bench.add_argument("--quick", action="store_true", help="shorter runs (a smoke test, not a measurement)")
     bench.set_defaults(handler=_cmd_bench)
+
+    from scenarios.apps.tune.command import add_parser as add_tune
+
+    add_tune(sub)
     return parser
 
 

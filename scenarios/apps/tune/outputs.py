@@ -1,0 +1,251 @@
+"""The study folder's outputs: ``trials.parquet``, ``pareto.png``, ``report.md``, ``best/*.toml``.
+
+- ``trials.parquet``: one row a trial: number, state, whether it is the shipped default,
+  feasibility and its reason, the error of a failed trial, the objectives, the constraint
+  counts, every parameter (column named by its path), each lap's cue error and false-cue
+  time (``<lap>.cue_error``, ``<lap>.false_cue_s``), wall time, worker and its peak memory;
+- ``pareto.png``: the objectives against each other, infeasible trials crossed, the
+  feasible Pareto front highlighted, the shipped default marked;
+- ``report.md``: the Pareto set against the default on every lap;
+- ``best/knee-<scenario>.toml``: the knee of the front (the front member nearest the ideal
+  point after scaling each objective to the front's range), one scenario file for each
+  training scenario, that ``cuebench run`` takes as it is; ``best/better-<scenario>.toml``:
+  the feasible trial with the lowest mean cue error among those better than the default on
+  the cue error of every lap with no more false-cue time on any, if there is one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+from optuna.trial import FrozenTrial, TrialState
+
+from scenarios.apps.tune.objectives import CONSTRAINTS, OBJECTIVES
+from scenarios.apps.tune.space import SearchSpace, apply, overrides
+from scenarios.config_io import apply_overrides
+from scenarios.scenario import Scenario
+
+
+def _feasible(trial: FrozenTrial) -> bool:
+    return trial.state == TrialState.COMPLETE and bool(trial.user_attrs.get("feasible"))
+
+
+def pareto_front(trials: list[FrozenTrial]) -> list[FrozenTrial]:
+    """The feasible trials no other feasible trial dominates (on all objectives)."""
+    feasible = [t for t in trials if _feasible(t)]
+    values = np.array([t.values for t in feasible]).reshape(len(feasible), len(OBJECTIVES))
+    front = []
+    for i, t in enumerate(feasible):
+        dominated = np.any(np.all(values <= values[i], axis=1) & np.any(values < values[i], axis=1))
+        if not dominated:
+            front.append(t)
+    return front
+
+
+def knee(front: list[FrozenTrial]) -> FrozenTrial | None:
+    """The front member nearest the ideal point, each objective scaled to the front's range."""
+    if not front:
+        return None
+    values = np.array([t.values for t in front])
+    span = np.ptp(values, axis=0)
+    scaled = (values - values.min(axis=0)) / np.where(span > 0, span, 1.0)
+    return front[int(np.argmin(np.linalg.norm(scaled, axis=1)))]
+
+
+def default_trial(trials: list[FrozenTrial]) -> FrozenTrial | None:
+    """The trial of the shipped default, if it completed."""
+    return next((t for t in trials if t.user_attrs.get("default") and t.state == TrialState.COMPLETE), None)
+
+
+def better_than_default(trials: list[FrozenTrial], default: FrozenTrial | None) -> FrozenTrial | None:
+    """The feasible trial of lowest mean cue error that beats ``default`` lap by lap (see the module)."""
+    if default is None:
+        return None
+    base = default.user_attrs["laps"]
+
+    def better(t: FrozenTrial) -> bool:
+        laps = t.user_attrs["laps"]
+        return all(
+            laps[n]["cue_error"] < base[n]["cue_error"]
+            and laps[n]["tilt_over_s"] + laps[n]["wrong_sign_s"] <= base[n]["tilt_over_s"] + base[n]["wrong_sign_s"]
+            for n in base
+        )
+
+    found = [t for t in trials if _feasible(t) and t is not default and better(t)]
+    return min(found, key=lambda t: t.values[0]) if found else None
+
+
+def trials_table(trials: list[FrozenTrial], space: SearchSpace, laps: list[str]) -> pa.Table:
+    """The table of ``trials.parquet`` (see the module docstring)."""
+    done = [t for t in trials if t.state in (TrialState.COMPLETE, TrialState.FAIL)]
+    values = [t.values if t.state == TrialState.COMPLETE else [math.nan] * len(OBJECTIVES) for t in done]
+    limits = [[t.constraints.get(name, math.nan) for name in CONSTRAINTS] for t in done]
+    columns: dict[str, list[Any]] = {
+        "number": [t.number for t in done],
+        "state": [t.state.name for t in done],
+        "default": [bool(t.user_attrs.get("default")) for t in done],
+        "feasible": [_feasible(t) for t in done],
+        "reason": [t.user_attrs.get("reason", "") for t in done],
+        "error": [t.user_attrs.get("error", "") for t in done],
+    }
+    columns |= {name: [v[i] for v in values] for i, name in enumerate(OBJECTIVES)}
+    columns |= {name: [c[i] for c in limits] for i, name in enumerate(CONSTRAINTS)}
+    columns |= {p.path: [float(t.params.get(p.path, math.nan)) for t in done] for p in space.parameters}
+    for lap in laps:
+        scores = [t.user_attrs.get("laps", {}).get(lap) for t in done]
+        columns[f"{lap}.cue_error"] = [s["cue_error"] if s else math.nan for s in scores]
+        columns[f"{lap}.false_cue_s"] = [s["tilt_over_s"] + s["wrong_sign_s"] if s else math.nan for s in scores]
+    for key in ("wall_time_s", "peak_rss_mb"):
+        columns[key] = [float(t.user_attrs.get(key, math.nan)) for t in done]
+    columns["worker"] = [t.user_attrs.get("worker", "") for t in done]
+    return pa.table(columns)
+
+
+def plot_pareto(trials: list[FrozenTrial], path: Path) -> None:
+    """``pareto.png``: mean cue error against the worst lap's and against the false-cue time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    complete = [t for t in trials if t.state == TrialState.COMPLETE]
+    front, default = pareto_front(trials), default_trial(trials)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    for ax, (j, label) in zip(axes, ((1, "worst lap's cue error [-]"), (2, "false-cue time, all laps [s]"))):
+        groups = (
+            ([t for t in complete if not _feasible(t)], dict(marker="x", color="0.6", label="infeasible")),
+            ([t for t in complete if _feasible(t)], dict(marker="o", color="tab:blue", alpha=0.5, label="feasible")),
+            (front, dict(marker="o", color="tab:red", label="Pareto front")),
+            ([default] if default else [], dict(marker="*", s=220, color="black", label="shipped default")),
+        )
+        for members, style in groups:
+            if members:
+                ax.scatter([t.values[0] for t in members], [t.values[j] for t in members], **style)
+        ax.set_xlabel("mean cue error [-]")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best")
+    fig.suptitle(f"{len(complete)} trials: objectives (minimised)")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _row(name: str, trial: FrozenTrial, laps: list[str]) -> str:
+    scores = trial.user_attrs["laps"]
+    per_lap = " | ".join(f"{scores[n]['cue_error']:.3f} / {scores[n]['tilt_over_s'] + scores[n]['wrong_sign_s']:.2f}" for n in laps)
+    return f"| {name} | {trial.values[0]:.3f} | {trial.values[1]:.3f} | {trial.values[2]:.2f} | {per_lap} |"
+
+
+def report(trials: list[FrozenTrial], space: SearchSpace, laps: list[str], header: str) -> str:
+    """``report.md``: the Pareto set and the default, lap by lap, and the knee's parameters."""
+    front, default = pareto_front(trials), default_trial(trials)
+    best, chosen = knee(front), better_than_default(trials, default)
+    complete = [t for t in trials if t.state == TrialState.COMPLETE]
+    failed = [t for t in trials if t.state == TrialState.FAIL]
+    lines = [
+        "# Tuning study", "", header, "",
+        f"{len(complete)} trials completed ({sum(_feasible(t) for t in complete)} feasible), {len(failed)} failed; "
+        f"{len(front)} on the feasible Pareto front. Objectives (minimised): mean and worst lap's cue error "
+        "(normalised perceived error of f_x, f_y, w_z), false-cue time over all laps (tilt rate above the "
+        "threshold, perceived cue above threshold with the wrong sign).", "",
+        "Per lap: cue error [-] / false-cue time [s].", "",
+        "| trial | mean cue error | worst lap | false cues [s] | " + " | ".join(laps) + " |",
+        "|---|---|---|---|" + "---|" * len(laps),
+    ]
+    if default is not None:
+        lines.append(_row(f"default (#{default.number}{'' if _feasible(default) else ', infeasible'})", default, laps))
+    for t in sorted(front, key=lambda t: t.values[0]):
+        tags = [tag for tag, chosen_trial in (("knee", best), ("better", chosen)) if chosen_trial is t]
+        lines.append(_row(f"#{t.number}" + (f" ({', '.join(tags)})" if tags else ""), t, laps))
+    if chosen is not None and chosen not in front:
+        lines.append(_row(f"#{chosen.number} (better)", chosen, laps))
+    lines += ["", "'better': beats the default on every lap's cue error with no more false-cue time on any lap.", ""]
+    shown = [(label, t) for label, t in (("default", default), ("knee", best), ("better", chosen)) if t is not None]
+    if shown:
+        lines += ["## Parameters", "", "| parameter | " + " | ".join(f"{label} (#{t.number})" for label, t in shown) + " |",
+                  "|---|" + "---|" * len(shown)]
+        lines += [f"| `{p.path}` | " + " | ".join(f"{t.params[p.path]:.4g}" for _, t in shown) + " |" for p in space.parameters]
+    infeasible = [t for t in complete if not _feasible(t)][:10]
+    if infeasible:
+        lines += ["", "## Infeasible trials (first ten)", ""] + [f"- #{t.number}: {t.user_attrs.get('reason')}" for t in infeasible]
+    if failed:
+        lines += ["", "## Failed trials", ""] + [f"- #{t.number}: {t.user_attrs.get('error', '?')}" for t in failed[:10]]
+    return "\n".join(lines) + "\n"
+
+
+def _toml_scalar(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_scalar(v) for v in value) + "]"
+    return repr(value)
+
+
+def to_toml(data: dict[str, Any], prefix: str = "") -> str:
+    """Parsed TOML (nested dicts of scalars and arrays) back as TOML text."""
+    scalars = [f"{k} = {_toml_scalar(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    text = (f"\n[{prefix}]\n" if prefix and scalars else "") + "".join(line + "\n" for line in scalars)
+    for key, value in data.items():
+        if isinstance(value, dict):
+            text += to_toml(value, f"{prefix}.{key}" if prefix else key)
+    return text
+
+
+@dataclass(frozen=True)
+class ExportedTuning:
+    """A scenario file written to ``best/``.
+
+    Parameters
+    ----------
+    label : str
+        ``knee`` or ``better``.
+    trial : int
+        The trial number.
+    path : pathlib.Path
+        The file.
+    """
+
+    label: str
+    trial: int
+    path: Path
+
+
+def export_best(trials: list[FrozenTrial], space: SearchSpace, scenarios: dict[str, dict[str, Any]],
+                built: dict[str, Scenario], folder: Path) -> list[ExportedTuning]:
+    """Write ``best/knee-<scenario>.toml`` (and ``better-``) for every training scenario."""
+    default = default_trial(trials)
+    chosen = (("knee", knee(pareto_front(trials))), ("better", better_than_default(trials, default)))
+    written = []
+    for label, trial in chosen:
+        if trial is None:
+            continue
+        folder.mkdir(parents=True, exist_ok=True)
+        for name, data in scenarios.items():
+            items = overrides(space, built[name], trial.params)
+            tuned = apply_overrides(data, items)
+            tuned["name"] = f"{name}-{label}"
+            tuned["description"] = f"{data.get('description', name)} (tuned: trial {trial.number}, {label})"
+            apply(tuned, [], name)  # it must load as it is
+            path = folder / f"{label}-{name}.toml"
+            head = f"# cuebench tune: trial {trial.number} ({label}); the searched entries:\n"
+            path.write_text(head + "".join(f"#   {item}\n" for item in items) + to_toml(tuned), encoding="utf-8")
+            written.append(ExportedTuning(label, trial.number, path))
+    return written
+
+
+def write_outputs(trials: list[FrozenTrial], space: SearchSpace, scenarios: dict[str, dict[str, Any]],
+                  built: dict[str, Scenario], folder: Path, header: str) -> list[ExportedTuning]:
+    """Write every output of the study folder (see the module docstring)."""
+    laps = list(scenarios)
+    pq.write_table(trials_table(trials, space, laps), folder / "trials.parquet")
+    plot_pareto(trials, folder / "pareto.png")
+    (folder / "report.md").write_text(report(trials, space, laps, header), encoding="utf-8")
+    return export_best(trials, space, scenarios, built, folder / "best")

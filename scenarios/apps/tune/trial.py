@@ -1,0 +1,63 @@
+"""One trial: run every training scenario with the trial's settings, closed loop, and score it.
+
+A trial runs :func:`scenarios.apps.run.run_scenario` (the MuJoCo plant behind the safety
+envelope) with no recording, into a temporary folder (in memory, ``/dev/shm``, where there is
+one) that is deleted when the trial is scored: a trial writes nothing it keeps.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import socket
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from scenarios.apps.run import run_scenario
+from scenarios.apps.tune.objectives import LapScore, ObjectiveConfig, TrialOutcome, score_lap
+from scenarios.apps.tune.space import apply
+
+_SCRATCH = "/dev/shm" if Path("/dev/shm").is_dir() and os.access("/dev/shm", os.W_OK) else None
+
+
+@dataclass(frozen=True)
+class TrialTask:
+    """What a worker needs to evaluate one trial (plain data, so it pickles to any worker).
+
+    Parameters
+    ----------
+    number : int
+        The Optuna trial number.
+    scenarios : dict of str to dict
+        Each training scenario as parsed TOML (with the command's ``--set``), by name.
+    overrides : dict of str to list of str
+        The trial's ``--set`` items for each scenario.
+    objectives : ObjectiveConfig
+        How to score.
+    """
+
+    number: int
+    scenarios: dict[str, dict[str, Any]]
+    overrides: dict[str, list[str]]
+    objectives: ObjectiveConfig
+
+
+def _peak_rss_mb() -> float:
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 2**20 if sys.platform == "darwin" else peak / 1024  # bytes on macOS, KiB on Linux
+
+
+def evaluate(task: TrialTask) -> TrialOutcome:
+    """Run and score the trial (exceptions propagate: the study records the trial as failed)."""
+    start = time.perf_counter()
+    laps: dict[str, LapScore] = {}
+    for name, data in task.scenarios.items():
+        scenario = replace(apply(data, task.overrides[name], name), record=False)
+        with tempfile.TemporaryDirectory(prefix="cuebench-trial-", dir=_SCRATCH) as tmp:
+            result = run_scenario(scenario, tmp)
+            laps[name] = score_lap(result.trace_path, result.metrics, task.objectives, scenario.plant.control_period_s)
+    return TrialOutcome(laps, time.perf_counter() - start, _peak_rss_mb(), f"{socket.gethostname()}:{os.getpid()}")
