@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -52,8 +53,10 @@ def _scenario_data(name_or_path: str, algorithm: str) -> tuple[str, dict[str, An
         raise InputError(f"no scenario '{name_or_path}'", fix=f"use a file, or one of: {', '.join(shipped)}")
     data = load_toml(path)
     data.setdefault("name", path.stem)
-    # the searched algorithm replaces the scenario's own
-    table = {k: v for k, v in data.get("algorithm", {}).items() if k not in ALGORITHMS or k == algorithm}
+    table = dict(data.get("algorithm", {}))
+    if table.get("type", "mpc") != algorithm:  # the searched algorithm replaces the scenario's own
+        own = {f.name for f in fields(ALGORITHMS[algorithm])} | {"reference_point", algorithm}
+        table = {k: v for k, v in table.items() if k in own}
     data["algorithm"] = {**table, "type": algorithm}
     return str(data["name"]), data
 

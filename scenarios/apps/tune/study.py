@@ -14,8 +14,9 @@ The study lives in an Optuna storage (by default ``sqlite:///<study>/study.db``,
 nothing to start). Every trial is told from this process only; workers just evaluate.
 ``--trials N`` is the size of the study: running the same command again runs the trials
 that are missing (after Ctrl-C or a crash) and nothing when all N are there; a larger N
-adds trials. The first trial of a new study is the shipped default (the scenarios' own
-values), so it is measured exactly like the others and marked in the outputs.
+adds trials. The first trial of a new study is the shipped default (the first scenario's own
+values) when the space holds it, so it is measured exactly like the others and marked in
+the outputs.
 """
 
 from __future__ import annotations
@@ -134,9 +135,9 @@ def run_study(
     for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
         if stale.state == TrialState.RUNNING:
             _fail(study, optuna.trial.Trial(study, stale._trial_id), "interrupted (the process running the study stopped)")
-    if not study.trials:
-        first = next(iter(built.values()))
-        study.enqueue_trial(defaults(space, first), user_attrs={"default": True})
+    start = defaults(space, next(iter(built.values())))
+    if not study.trials and all(p.low <= start[p.path] <= p.high for p in space.parameters):
+        study.enqueue_trial(start, user_attrs={"default": True})
     distributions = {
         p.path: optuna.distributions.IntDistribution(int(p.low), int(p.high), log=p.log)
         if p.integer

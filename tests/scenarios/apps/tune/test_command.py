@@ -1,0 +1,118 @@
+"""End-to-end studies on short scenarios (2-3 s of simulated time a trial)."""
+
+import sqlite3
+
+import optuna
+import pyarrow.parquet as pq
+import pytest
+
+from scenarios.apps.cli import main
+
+SHORT = ["slalom", "--set", "duration_s=2", "--set", "output.record=false"]
+
+
+def _trials(folder):
+    study = optuna.load_study(study_name="cuebench-tune", storage=f"sqlite:///{folder / 'study.db'}")
+    return study.trials
+
+
+@pytest.fixture(scope="module")
+def small_study(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("study")
+    code = main(["tune", *SHORT, "--trials", "3", "--workers", "2", "--seed", "1", "--study", str(folder)])
+    return code, folder
+
+
+def test_a_small_study_writes_every_output_and_its_best_tuning_runs(small_study, tmp_path):
+    code, folder = small_study
+    assert code == 0
+    for name in ("study.db", "trials.parquet", "pareto.png", "report.md"):
+        assert (folder / name).stat().st_size > 0, name
+    table = pq.read_table(folder / "trials.parquet").to_pylist()
+    assert [row["number"] for row in table] == [0, 1, 2]
+    assert table[0]["default"] and all(row["state"] == "COMPLETE" for row in table)
+    assert {"cue_error_mean", "false_cue_s", "violations", "algorithm.mpc.weights.position[5]", "slalom.cue_error"} <= set(table[0])
+    assert "| default (#0)" in (folder / "report.md").read_text()
+    knee = folder / "best" / "knee-slalom.toml"
+    assert main(["run", str(knee), "--out", str(tmp_path / "run")]) == 0
+    assert (tmp_path / "run" / "metrics.json").exists()
+
+
+def test_running_the_command_again_resumes_the_study(small_study):
+    _, folder = small_study
+    assert main(["tune", *SHORT, "--trials", "3", "--workers", "2", "--seed", "1", "--study", str(folder)]) == 0
+    assert len(_trials(folder)) == 3  # complete: nothing to add
+    assert main(["tune", *SHORT, "--trials", "4", "--workers", "2", "--seed", "1", "--study", str(folder)]) == 0
+    trials = _trials(folder)
+    assert len(trials) == 4 and trials[3].state == optuna.trial.TrialState.COMPLETE
+    assert len(pq.read_table(folder / "trials.parquet")) == 4
+
+
+def test_one_worker_and_a_fixed_seed_reproduce_the_trials(tmp_path):
+    runs = []
+    for name in ("a", "b"):
+        assert main(["tune", *SHORT, "--trials", "3", "--workers", "1", "--seed", "7", "--study", str(tmp_path / name)]) == 0
+        runs.append([(t.params, t.values) for t in _trials(tmp_path / name)])
+    assert runs[0] == runs[1]
+    assert runs[0][1][0] != runs[0][2][0]
+
+
+def test_a_space_that_forces_violations_marks_trials_infeasible_with_the_reason(tmp_path):
+    space = tmp_path / "space.toml"
+    space.write_text('[[parameter]]\npath = "algorithm.washout.sway.gain"\nlow = 20.0\nhigh = 40.0\n')
+    code = main(["tune", *SHORT, "--algorithm", "washout", "--space", str(space), "--trials", "2", "--workers", "1",
+                 "--study", str(tmp_path / "s")])
+    assert code == 3  # nothing feasible to export
+    rows = pq.read_table(tmp_path / "s" / "trials.parquet").to_pylist()
+    assert len(rows) == 2 and not any(row["feasible"] for row in rows)
+    assert all("slalom: " in row["reason"] and "interventions" in row["reason"] for row in rows)
+    assert not (tmp_path / "s" / "best").exists()
+
+
+def test_a_raising_trial_is_recorded_as_failed_and_the_study_goes_on(tmp_path):
+    # Np and Nc each valid at the other's value, but Nc = Np = 2 is refused by MpcConfig
+    space = tmp_path / "space.toml"
+    space.write_text(
+        '[[parameter]]\npath = "algorithm.mpc.prediction_horizon"\nlow = 2\nhigh = 3\ninteger = true\n'
+        '[[parameter]]\npath = "algorithm.mpc.control_moves"\nlow = 1\nhigh = 2\ninteger = true\n'
+    )
+    sets = ["--set", "algorithm.mpc.control_moves=1", "--set", "algorithm.mpc.constrained_steps=1", "--set",
+            "algorithm.mpc.prediction_horizon=3"]
+    main(["tune", *SHORT, *sets, "--space", str(space), "--trials", "6", "--workers", "1", "--seed", "0",
+          "--study", str(tmp_path / "s")])
+    trials = _trials(tmp_path / "s")
+    failed = [t for t in trials if t.state == optuna.trial.TrialState.FAIL]
+    assert len(trials) == 6 and failed
+    assert all(t.params["algorithm.mpc.control_moves"] == t.params["algorithm.mpc.prediction_horizon"] == 2 for t in failed)
+    assert all("control_moves" in t.user_attrs["error"] for t in failed)
+    assert any(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
+
+
+def test_the_ray_path_on_a_local_ray_instance_gives_feasible_trials(tmp_path):
+    pytest.importorskip("ray")
+    code = main(["tune", *SHORT, "--trials", "2", "--ray", "local", "--workers", "2", "--study", str(tmp_path)])
+    assert code == 0
+    rows = pq.read_table(tmp_path / "trials.parquet").to_pylist()
+    assert len(rows) == 2 and all(row["feasible"] for row in rows)
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--trials", "0"], "--trials must be at least 1"),
+        (["--space", "SPACE"], "unknown parameter path 'algorithm.mpc.weights.yaw'"),
+        (["--ray", "127.0.0.1:9"], "the Ray cluster is unreachable"),
+        (["--storage", "sqlite:////no/such/folder/study.db"], "cannot open the study storage"),
+        (["--algorithm", "mymod:MyClass"], "--algorithm must be one of"),
+    ],
+)
+def test_bad_input_is_one_message_and_exit_2_before_any_trial(tmp_path, capsys, extra, message):
+    space = tmp_path / "space.toml"
+    space.write_text('[[parameter]]\npath = "algorithm.mpc.weights.yaw"\nlow = 0.1\nhigh = 1.0\n')
+    extra = [str(space) if item == "SPACE" else item for item in extra]
+    code = main(["tune", *SHORT, "--trials", "2", "--study", str(tmp_path / "s"), *extra])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in " ".join(err.split()) and "Traceback" not in err
+    db = tmp_path / "s" / "study.db"
+    assert not db.exists() or not sqlite3.connect(db).execute("select count(*) from trials").fetchone()[0]
