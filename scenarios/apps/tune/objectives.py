@@ -4,7 +4,9 @@ Per lap (one closed-loop run in the MuJoCo plant):
 
 - **cue error**: for each of f_x, f_y and w_z, the RMS of the perceived error (platform
   against target, both through the vestibular model) over the RMS of the perceived target
-  (1 = as bad as no motion at all), averaged with :attr:`ObjectiveConfig.channel_weights`;
+  (1 = as bad as no motion at all), averaged with :attr:`ObjectiveConfig.channel_weights`
+  over the channels whose perceived target reaches its perception threshold somewhere in
+  the lap (a channel with nothing to feel, such as f_y in straight braking, is left out);
 - **false cues** [s]: the time the platform's tilt rate is above the rotation threshold
   (the run metrics' ``time_above_tilt_threshold_s``), plus the time at which a perceived
   platform cue of one of the three channels is above its threshold with the sign opposite
@@ -79,7 +81,7 @@ class LapScore:
     cue_error : float
         Weighted normalised perceived error [-].
     channel_errors : dict of str to float
-        The normalised error of each channel [-].
+        The normalised error of each channel that counts (see the module docstring) [-].
     tilt_over_s : float
         Time the tilt rate was above the rotation threshold [s].
     wrong_sign_s : float
@@ -110,16 +112,15 @@ class LapScore:
 
 def score_lap(trace: str | Path, metrics: RunMetrics, config: ObjectiveConfig, period_s: float) -> LapScore:
     """Score one run from its trace (six columns read) and its metrics."""
-    errors, wrong = {}, None
-    for c, threshold in zip(CHANNELS, config.thresholds):
+    errors, wrong, weight, weighted = {}, None, 0.0, 0.0
+    for c, threshold, w in zip(CHANNELS, config.thresholds, config.channel_weights):
         target, platform = read_column(trace, f"target_perceived_{c}"), read_column(trace, f"platform_perceived_{c}")
-        scale = math.sqrt(float(np.mean(target**2))) if len(target) else 0.0
-        rmse = math.sqrt(float(np.mean((platform - target) ** 2))) if len(target) else 0.0
-        errors[c] = rmse / scale if scale > 1e-9 else (0.0 if rmse < 1e-9 else 1.0)
         opposite = (np.abs(platform) > threshold) & (platform * target < 0)
         wrong = opposite if wrong is None else wrong | opposite
-    weights = np.asarray(config.channel_weights)
-    cue = float(np.dot(weights, [errors[c] for c in CHANNELS]) / weights.sum())
+        if len(target) and np.abs(target).max() >= threshold:
+            errors[c] = math.sqrt(float(np.mean((platform - target) ** 2)) / float(np.mean(target**2)))
+            weight, weighted = weight + w, weighted + w * errors[c]
+    cue = weighted / weight if weight > 0 else 0.0
     return LapScore(
         cue_error=cue,
         channel_errors=errors,
