@@ -1,12 +1,14 @@
 """Re-verify a tuning from a study against the shipped default, scenario by scenario, in the MuJoCo plant.
 
-Usage: ``python -m tools.verify_tuning STUDY_DIR TRIAL SCENARIO [SCENARIO ...] [--jobs 2]``.
+Usage: ``python -m tools.verify_tuning STUDY_DIR TRIAL SCENARIO [SCENARIO ...] [--jobs 2] [--trial-first]``.
 The trial's parameters (read from ``STUDY_DIR/study.db``) and the shipped default are both
 scored like a trial of ``cuebench tune`` (:func:`scenarios.apps.tune.trial.evaluate`: the
 whole closed loop, no recording) on each scenario, which may be longer than the ones the
 study screened on (full laps instead of cuts) or other shipped scenarios. It prints a
 Markdown table: cue error, false-cue time (tilt rate above threshold + wrong sign), plant
-violations, envelope interventions and HOLD steps, default against tuned.
+violations, envelope interventions and HOLD steps, the shipped default against the trial
+(or, with ``--trial-first``, the trial against the shipped default: after a retuning, the
+old default is the study's trial 0).
 """
 
 from __future__ import annotations
@@ -46,10 +48,10 @@ def verify(study_dir: str, trial: int, names: list[str], jobs: int = 2) -> list[
     return [(name, scores[2 * i], scores[2 * i + 1]) for i, name in enumerate(names)]
 
 
-def table(rows: list[tuple[str, LapScore, LapScore]]) -> str:
-    """Markdown: each measure as default -> tuned."""
-    lines = ["| scenario | cue error | tilt rate above threshold [s] | wrong-sign cues [s] | violations | interventions | HOLD steps |",
-             "|---|---|---|---|---|---|---|"]
+def table(rows: list[tuple[str, LapScore, LapScore]], labels: tuple[str, str] = ("default", "tuned")) -> str:
+    """Markdown: each measure as ``first -> second`` of each row, named by ``labels``."""
+    head = ("cue error", "tilt rate above threshold [s]", "wrong-sign cues [s]", "violations", "interventions", "HOLD steps")
+    lines = [f"{labels[0]} -> {labels[1]}:", "", "| scenario | " + " | ".join(head) + " |", "|---|" + "---|" * len(head)]
     for name, old, new in rows:
         cells = [f"{old.cue_error:.3f} -> {new.cue_error:.3f}", f"{old.tilt_over_s:.2f} -> {new.tilt_over_s:.2f}",
                  f"{old.wrong_sign_s:.2f} -> {new.wrong_sign_s:.2f}"]
@@ -65,8 +67,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("trial", type=int, help="trial number")
     parser.add_argument("scenarios", nargs="+", help="shipped scenario names or TOML files")
     parser.add_argument("--jobs", type=int, default=2, help="parallel runs")
+    parser.add_argument("--trial-first", action="store_true", help="show the trial before the shipped default "
+                        "(to compare an old default, kept as a trial, with the shipped one)")
     args = parser.parse_args(argv)
-    print(table(verify(args.study, args.trial, args.scenarios, args.jobs)))
+    rows = verify(args.study, args.trial, args.scenarios, args.jobs)
+    labels = ("shipped default", f"trial {args.trial}")
+    if args.trial_first:
+        rows, labels = [(name, new, old) for name, old, new in rows], labels[::-1]
+    print(table(rows, labels))
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ outputs are written from the finished trials, also when it is interrupted.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from dataclasses import fields
@@ -39,6 +40,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--storage", metavar="URL", help="Optuna storage URL (default: sqlite:///STUDY/study.db)")
     p.add_argument("--study", default="runs/tune", metavar="DIR", help="study folder (default runs/tune)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sampler")
+    p.add_argument("--seed-from", metavar="DIR", help="start a new study with the Pareto front of this study folder's "
+                   "study.db (same space; e.g. a screening on shorter laps)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override an entry of every scenario")
     p.set_defaults(handler=main)
 
@@ -118,6 +121,18 @@ def main(args: argparse.Namespace) -> int:
     url = args.storage or f"sqlite:///{(folder / 'study.db').resolve()}"
     setup = {"algorithm": args.algorithm, "scenarios": scenarios, "space": space.as_dict()}
     study = open_study(open_storage(url), setup, args.seed, args.workers or 1)
+    screening = None
+    if args.seed_from:
+        import optuna
+
+        from scenarios.apps.tune.study import STUDY_NAME
+
+        db = Path(args.seed_from) / "study.db"
+        if not db.is_file():
+            raise InputError(f"--seed-from {args.seed_from}: no study.db there")
+        screening = optuna.load_study(study_name=STUDY_NAME, storage=open_storage(f"sqlite:///{db.resolve()}"))
+        if screening.user_attrs.get("setup", {}).get("space") != json.loads(json.dumps(setup["space"])):
+            raise InputError(f"--seed-from {args.seed_from}: that study searched another space")
     executor = _executor(args)
     header = (
         f"Algorithm `{args.algorithm}` on {', '.join(f'`{n}`' for n in scenarios)}; space `{space.source}`; "
@@ -135,7 +150,7 @@ def main(args: argparse.Namespace) -> int:
         console.print(f"trial {trial.number}: {values}; {state}", soft_wrap=True)
 
     try:
-        ran = run_study(study, args.trials, space, scenarios, built, executor, show)
+        ran = run_study(study, args.trials, space, scenarios, built, executor, show, screening)
     finally:
         executor.close()
         exported = write_outputs(study.trials, space, scenarios, built, folder, header)

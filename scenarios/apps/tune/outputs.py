@@ -11,7 +11,7 @@
   point after scaling each objective to the front's range), one scenario file for each
   training scenario, that ``cuebench run`` takes as it is; ``best/better-<scenario>.toml``:
   the feasible trial with the lowest mean cue error among those better than the default on
-  the cue error of every lap with no more false-cue time on any, if there is one.
+  the cue error of every lap with no more false-cue time over all laps, if there is one.
 """
 
 from __future__ import annotations
@@ -64,18 +64,14 @@ def default_trial(trials: list[FrozenTrial]) -> FrozenTrial | None:
 
 
 def better_than_default(trials: list[FrozenTrial], default: FrozenTrial | None) -> FrozenTrial | None:
-    """The feasible trial of lowest mean cue error that beats ``default`` lap by lap (see the module)."""
+    """The feasible trial of lowest mean cue error that beats ``default`` on every lap (see the module)."""
     if default is None:
         return None
     base = default.user_attrs["laps"]
 
     def better(t: FrozenTrial) -> bool:
         laps = t.user_attrs["laps"]
-        return all(
-            laps[n]["cue_error"] < base[n]["cue_error"]
-            and laps[n]["tilt_over_s"] + laps[n]["wrong_sign_s"] <= base[n]["tilt_over_s"] + base[n]["wrong_sign_s"]
-            for n in base
-        )
+        return all(laps[n]["cue_error"] < base[n]["cue_error"] for n in base) and t.values[2] <= default.values[2]
 
     found = [t for t in trials if _feasible(t) and t is not default and better(t)]
     return min(found, key=lambda t: t.values[0]) if found else None
@@ -165,7 +161,7 @@ def report(trials: list[FrozenTrial], space: SearchSpace, laps: list[str], heade
         lines.append(_row(f"#{t.number}" + (f" ({', '.join(tags)})" if tags else ""), t, laps))
     if chosen is not None and chosen not in front:
         lines.append(_row(f"#{chosen.number} (better)", chosen, laps))
-    lines += ["", "'better': beats the default on every lap's cue error with no more false-cue time on any lap.", ""]
+    lines += ["", "'better': beats the default on every lap's cue error with no more false-cue time over all laps.", ""]
     shown = [(label, t) for label, t in (("default", default), ("knee", best), ("better", chosen)) if t is not None]
     if shown:
         lines += ["## Parameters", "", "| parameter | " + " | ".join(f"{label} (#{t.number})" for label, t in shown) + " |",

@@ -82,6 +82,19 @@ def open_study(storage: optuna.storages.BaseStorage, setup: dict[str, Any], seed
     return study
 
 
+def seed_from(study: optuna.Study, other: optuna.Study) -> int:
+    """Queue the feasible Pareto front of ``other`` (a screening study of the same space) into ``study``.
+
+    Returns the number of trials queued.
+    """
+    from scenarios.apps.tune.outputs import pareto_front
+
+    front = pareto_front(other.trials)
+    for trial in front:
+        study.enqueue_trial(trial.params, user_attrs={"seeded_from": trial.number}, skip_if_exists=True)
+    return len(front)
+
+
 def _record(study: optuna.Study, trial: optuna.Trial, outcome: TrialOutcome) -> None:
     for name, value in zip(CONSTRAINTS, outcome.constraints):
         trial.set_constraint(name, value)
@@ -107,6 +120,7 @@ def run_study(
     built: dict[str, Scenario],
     executor: Executor,
     on_trial: Callable[[FrozenTrial], None] | None = None,
+    screening: optuna.Study | None = None,
 ) -> int:
     """Run trials until the study holds ``trials`` finished ones.
 
@@ -126,6 +140,9 @@ def run_study(
         Where the trials run.
     on_trial : callable, optional
         Called with each finished trial.
+    screening : optuna.Study, optional
+        A new study starts with this study's feasible Pareto front (after the default):
+        screen on short laps, then refine on the full ones.
 
     Returns
     -------
@@ -135,9 +152,11 @@ def run_study(
     for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
         if stale.state == TrialState.RUNNING:
             _fail(study, optuna.trial.Trial(study, stale._trial_id), "interrupted (the process running the study stopped)")
-    start = defaults(space, next(iter(built.values())))
-    if not study.trials and all(p.low <= start[p.path] <= p.high for p in space.parameters):
+    start, new = defaults(space, next(iter(built.values()))), not study.trials
+    if new and all(p.low <= start[p.path] <= p.high for p in space.parameters):
         study.enqueue_trial(start, user_attrs={"default": True})
+    if new and screening is not None:
+        seed_from(study, screening)
     distributions = {
         p.path: optuna.distributions.IntDistribution(int(p.low), int(p.high), log=p.log)
         if p.integer

@@ -48,6 +48,16 @@ def test_running_the_command_again_resumes_the_study(small_study):
     assert len(pq.read_table(folder / "trials.parquet")) == 4
 
 
+def test_a_study_seeded_from_a_screening_starts_with_its_pareto_front(small_study, tmp_path):
+    from scenarios.apps.tune.outputs import pareto_front
+
+    _, screening = small_study
+    front = [t.params for t in pareto_front(_trials(screening))]
+    assert main(["tune", *SHORT, "--trials", "2", "--workers", "1", "--seed-from", str(screening), "--study", str(tmp_path)]) == 0
+    trials = _trials(tmp_path)
+    assert trials[0].user_attrs["default"] and trials[1].params in front and "seeded_from" in trials[1].user_attrs
+
+
 def test_one_worker_and_a_fixed_seed_reproduce_the_trials(tmp_path):
     runs = []
     for name in ("a", "b"):
