@@ -19,14 +19,13 @@ The filters are python-control transfer functions, sampled with a zero-order hol
 algorithm has no workspace constraints of its own: the safety envelope clamps it, and each
 clamp is counted in the metrics (it is a false cue).
 
-Default parameters: the structure and the unit damping are those of Reid & Nahon,
-"Flight simulation motion-base drive algorithms" (UTIAS Report 296, 1985). The
-frequencies and channel gains were chosen for this compact platform by a seeded random
-search (``python -m tools.washout_search``: 60 candidates from the ranges there) for the
-best perceived-force correlation (the smaller of f_x and f_y) among the tunings that keep
-the default lap, scaled like the MPC's, inside the workspace with no envelope clamp at
-all. 10 of the 60 did; the best is the default (rounded to three digits); the table is in
-``docs/comparison.md``.
+Default parameters: the structure is that of Reid & Nahon, "Flight simulation motion-base
+drive algorithms" (UTIAS Report 296, 1985). The frequencies, damping, channel gains and
+tilt-rate limits were tuned for this compact platform with ``cuebench tune --algorithm
+washout`` (its default space, 60 trials on the training set of ``docs/comparison.md``): the
+feasible trial (no plant violation, no envelope intervention) of lowest mean cue error
+among those whose tilt rate never exceeds the rotation threshold, rounded to three digits
+and re-verified on the full laps (the table is in ``docs/comparison.md``).
 """
 
 from __future__ import annotations
@@ -150,14 +149,14 @@ class WashoutConfig:
         High-pass of the angular rates.
     """
 
-    surge: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(1.4, 1.0, 0.763, 0.55))
-    sway: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(2.39, 1.0, 0.242, 0.433))
+    surge: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(0.76, 0.987, 1.26, 0.325))
+    sway: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(2.41, 1.14, 1.31, 0.312))
     heave: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(4.0, 1.0, 1.0))
-    tilt_pitch: TiltChannel = field(default_factory=lambda: TiltChannel(1.81))
-    tilt_roll: TiltChannel = field(default_factory=lambda: TiltChannel(4.13, angle_limit_deg=14.0))
-    roll: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.464, 1.0, 0.32))
-    pitch: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.626, 1.0, 0.888))
-    yaw: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.5, 1.0))
+    tilt_pitch: TiltChannel = field(default_factory=lambda: TiltChannel(2.11, rate_limit_deg_s=1.97))
+    tilt_roll: TiltChannel = field(default_factory=lambda: TiltChannel(4.72, rate_limit_deg_s=1.23, angle_limit_deg=14.0))
+    roll: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.322, 1.0, 0.183))
+    pitch: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.934, 1.0, 0.489))
+    yaw: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.216, 1.0, 0.849))
 
 
 class _Filter:

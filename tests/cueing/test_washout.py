@@ -40,11 +40,12 @@ def test_lateral_step_rolls_left_side_up_and_angles_are_limited():
 
 
 def test_rotational_channel_is_high_passed():
-    washout = ClassicalWashout(WashoutConfig(), PERIOD)
-    stimulus = np.tile(REST_STIMULUS, (4000, 1))
+    config = WashoutConfig()
+    washout = ClassicalWashout(config, PERIOD)
+    stimulus = np.tile(REST_STIMULUS, (8000, 1))
     stimulus[100:, 5] += 0.3  # a sustained yaw rate
     poses, rates = run(washout, stimulus)
-    assert rates[100, 5] == pytest.approx(0.3, rel=0.02)  # the onset is reproduced ...
+    assert rates[100, 5] == pytest.approx(0.3 * config.yaw.gain, rel=0.02)  # the onset is reproduced ...
     assert abs(poses[-1, 5]) < 1e-3  # ... and the yaw returns to neutral
 
 

@@ -74,7 +74,7 @@ def mpc_tunings(draw) -> MpcSpec:
 
 @st.composite
 def washout_tunings(draw) -> WashoutSpec:
-    """The washout over the ranges of its random search (cueing/washout.py)."""
+    """The washout over about the ranges of its tuning space (scenarios/apps/tune/spaces/washout.toml)."""
     def translational():
         return TranslationalChannel(draw(st.floats(0.7, 4.0)), 1.0, draw(st.floats(0.1, 1.5)), draw(st.floats(0.2, 1.0)))
 
