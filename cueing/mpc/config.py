@@ -38,13 +38,16 @@ class MpcWeights:
         [(rad/s)^-2].
     input_rate : tuple of 6 float
         gamma on the input increments per control period, same units as ``input``.
+
+    The defaults of the weights searched by ``cuebench tune`` (its default space) and of
+    Np and Nc come from the retuning in ``docs/comparison.md``; the others are hand-picked.
     """
 
-    perceived: tuple[float, ...] = (1.0, 1.0, 0.5, 0.27, 0.2, 1.0)
-    position: tuple[float, ...] = (0.05, 0.06, 10.0, 15.0, 24.0, 2.0)
-    velocity: tuple[float, ...] = (1.2, 0.9, 5.0)
-    input: tuple[float, ...] = (0.14, 0.12, 1e-3, 1e-3, 1e-3, 1e-2)
-    input_rate: tuple[float, ...] = (0.38, 0.65, 0.05, 15.0, 42.0, 5.0)
+    perceived: tuple[float, ...] = (1.09, 1.3, 0.5, 0.27, 0.2, 0.532)
+    position: tuple[float, ...] = (0.0142, 0.187, 10.0, 23.1, 28.8, 0.0989)
+    velocity: tuple[float, ...] = (4.24, 0.843, 5.0)
+    input: tuple[float, ...] = (0.219, 0.618, 1e-3, 1e-3, 1e-3, 1e-2)
+    input_rate: tuple[float, ...] = (0.0945, 0.0577, 0.05, 10.4, 6.82, 1.01)
 
     def __post_init__(self) -> None:
         for name, length in (("perceived", 6), ("position", 6), ("velocity", 3), ("input", 6), ("input_rate", 6)):
@@ -62,7 +65,7 @@ class MpcConfig:
     control_period_s : float
         Sampling period of the model and of the controller [s]. Default 0.01 (100 Hz).
     prediction_horizon : int
-        Np, prediction steps [-]. Default 100 (1 s).
+        Np, prediction steps [-]. Default 72 (0.72 s).
     control_moves : int
         Nc, number of input moves in the horizon [-] (Nc < Np); the decision variables are
         the Nc input increments.
@@ -105,8 +108,8 @@ class MpcConfig:
     """
 
     control_period_s: float = 0.01
-    prediction_horizon: int = 100
-    control_moves: int = 10
+    prediction_horizon: int = 72
+    control_moves: int = 13
     move_spacing: Literal["consecutive", "geometric"] = "geometric"
     constrained_steps: int = 12
     weights: MpcWeights = field(default_factory=MpcWeights)

@@ -31,7 +31,7 @@ from scenarios.apps.run import RunResult, run_scenario
 from scenarios.scenario import ALGORITHMS, Scenario, library, scenario_from_dict
 from scenarios.outputs.trace import read_column
 
-LESS_TILT: tuple[str, ...] = ("algorithm.mpc.weights.position=[0.05, 0.06, 10.0, 60.0, 96.0, 2.0]",)
+LESS_TILT: tuple[str, ...] = ("algorithm.mpc.weights.position=[0.0142, 0.187, 10.0, 92.4, 115.2, 0.0989]",)
 """Overrides of the built-in Fig. 7 variant: roll and pitch angle weights four times heavier."""
 
 
