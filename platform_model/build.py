@@ -1,6 +1,7 @@
 """Build the rig's MuJoCo model: the MJCF mechanism plus the limits that follow from Table 1.
 
-``rig.xml`` holds the mechanism, masses and servo gains. Everything that follows from
+``rig.xml`` holds the mechanism, masses and servo gains (``scene.xml`` includes it and adds the
+floor, light, camera and ``<visual>``; the scene is what is compiled). Everything that follows from
 Table 1 (:data:`platform_model.limits.TABLE_1`) is applied here through ``MjSpec``
 before compiling, so the numbers of Table 1 are written in one place only:
 
@@ -12,7 +13,8 @@ before compiling, so the numbers of Table 1 are written in one place only:
 - control ranges of the surge, sway and yaw servos: their DOF's position range;
 - force ranges: ``force_margin`` times the force each actuator needs to give each DOF,
   alone, its Table 1 acceleration at neutral, from the model's joint-space mass matrix;
-- the servo transport delay (MuJoCo's actuator ``delay``), from :class:`PlantConfig`.
+- the servo transport delay (MuJoCo's actuator ``delay``), from :class:`PlantConfig`;
+- gravity, :data:`platform_model.constants.GRAVITY`.
 
 Run ``python -m platform_model.build --export FILE.xml`` to write the resolved model.
 """
@@ -27,9 +29,10 @@ import mujoco
 import numpy as np
 
 from platform_model.config import PlantConfig
+from platform_model.constants import GRAVITY
 from platform_model.kinematics import RigGeometry, RigKinematics
 from platform_model.limits import DOF_NAMES, TABLE_1, CoupledLimit, WorkspaceLimits
-from platform_model.rig import ACTUATORS, DIRECT_DOFS, DOF_JOINTS, JACK_LEGS, JACKS, RIG_XML
+from platform_model.rig import ACTUATORS, DIRECT_DOFS, DOF_JOINTS, JACK_LEGS, JACKS, SCENE_XML
 
 _COLUMN_DOFS = ("z", "roll", "pitch")
 
@@ -121,7 +124,7 @@ def _force_ranges(
 def build_spec(
     config: PlantConfig = PlantConfig(), limits: WorkspaceLimits = TABLE_1
 ) -> tuple[mujoco.MjSpec, RigDesign]:
-    """Load ``rig.xml`` and apply the limits of Table 1, the strokes, forces and delay.
+    """Load ``scene.xml`` (with ``rig.xml``) and apply the limits of Table 1, the strokes, forces and delay.
 
     Parameters
     ----------
@@ -137,8 +140,9 @@ def build_spec(
     design : RigDesign
         The derived strokes and force ranges.
     """
-    spec = mujoco.MjSpec.from_file(str(RIG_XML))
+    spec = mujoco.MjSpec.from_file(str(SCENE_XML))
     spec.option.timestep = config.physics_timestep_s
+    spec.option.gravity = (0.0, 0.0, -GRAVITY)
     bare = spec.compile()
     geometry = RigGeometry.from_model(bare)
     kin = RigKinematics(geometry)

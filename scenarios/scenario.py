@@ -11,12 +11,16 @@ A scenario file has these tables (all optional but ``[source]``)::
     path = ""                    # lap: empty = the embedded default lap
 
     [scaling]                    # scenarios.targets.CueScaling
-    [algorithm]                  # type = mpc | washout; reference_point = eye | pivot
+    [algorithm]                  # type = mpc | washout | package.module:Class; reference_point = eye | pivot
     [algorithm.mpc]              # cueing.mpc.config.MpcConfig (nested: weights, vestibular)
-    [algorithm.washout]          # cueing.washout.WashoutConfig
+    [algorithm.washout]          # cueing.washout.WashoutConfig (with type = washout)
+                                 # (any algorithm: [algorithm.<name>], its Config: scenarios.algorithms)
     [plant]                      # platform_model.config.PlantConfig
-    [envelope]                   # scenarios.envelope.EnvelopeConfig
-    [output]                     # record = true (write run.rrd)
+    [envelope]                   # platform_model.envelope.EnvelopeConfig
+    [output]                     # OutputSettings: record = true (write run.rrd)
+
+Each table is the dataclass named beside it, key for key (:func:`scenarios.config_io.from_dict`
+loads it; :meth:`Scenario.summary` writes the same layout back).
 
 The shipped library is ``scenarios/library/*.toml``; ``--set key.sub=value`` overrides any
 entry on the command line.
@@ -24,21 +28,19 @@ entry on the command line.
 
 from __future__ import annotations
 
-import dataclasses
+import difflib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
-from cueing.interface import CueingAlgorithm
 from cueing.mpc.config import MpcConfig
-from cueing.mpc.controller import MpcCueing
-from cueing.mpc.solvers import BACKENDS, available_backends
-from cueing.washout import ClassicalWashout, WashoutConfig
+from cueing.mpc.solvers import resolve_backend
+from platform_model.checks import require_positive
 from platform_model.config import PlantConfig
-from platform_model.limits import ReferenceWorkspace
-from scenarios.config_io import apply_overrides, from_dict, load_toml, to_dict
-from scenarios.envelope import EnvelopeConfig
+from platform_model.envelope import EnvelopeConfig
+from scenarios.algorithms import ALGORITHM_TYPES, AlgorithmSpec
+from scenarios.config_io import ByName, apply_overrides, from_dict, load_toml, to_dict, typed_field
 from scenarios.errors import InputError
 from scenarios.sources.lap import LapFile
 from scenarios.sources.synthetic import SYNTHETIC
@@ -52,63 +54,21 @@ SOURCES: dict[str, type] = {"lap": LapFile, **SYNTHETIC}
 
 
 @dataclass(frozen=True)
-class MpcSpec:
-    """The MPC cueing algorithm with its QP backend.
+class OutputSettings:
+    """What a run writes besides ``trace.parquet`` and ``metrics.json`` (``[output]``).
 
     Parameters
     ----------
-    config : MpcConfig
-        The controller's settings.
-    backend : {"auto", "piqp", "daqp"}
-        QP backend; ``auto`` takes DAQP (warm-started active set) when the ``daqp`` extra
-        is installed, else PIQP (dense interior point, always installed).
+    record : bool
+        Write the rerun recording ``run.rrd``.
     """
 
-    config: MpcConfig = field(default_factory=MpcConfig)
-    backend: Literal["auto", "piqp", "daqp"] = "auto"
-
-    @property
-    def backend_name(self) -> str:
-        """The backend that will run."""
-        if self.backend != "auto":
-            return self.backend
-        return "daqp" if "daqp" in available_backends() else "piqp"
-
-    def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
-        """The controller for this workspace."""
-        if abs(self.config.control_period_s - period_s) > 1e-12:
-            raise InputError(f"algorithm.mpc.control_period_s ({self.config.control_period_s}) differs from the plant's ({period_s})")
-        try:
-            solver = BACKENDS[self.backend_name]()
-        except ImportError:
-            raise InputError(f"QP backend '{self.backend_name}' is not installed", fix="pip install 'cuebench[daqp]', or set algorithm.backend = 'piqp'") from None
-        return MpcCueing(self.config, workspace, solver)
-
-
-@dataclass(frozen=True)
-class WashoutSpec:
-    """The classical washout baseline.
-
-    Parameters
-    ----------
-    config : WashoutConfig
-        Filter settings.
-    """
-
-    config: WashoutConfig = field(default_factory=WashoutConfig)
-
-    def build(self, workspace: ReferenceWorkspace, period_s: float) -> CueingAlgorithm:
-        """The filter algorithm (the workspace is not its concern: the envelope's is)."""
-        return ClassicalWashout(self.config, period_s)
-
-
-ALGORITHMS: dict[str, type] = {"mpc": MpcSpec, "washout": WashoutSpec}
-"""Algorithm specifications by the name used in ``[algorithm] type``."""
+    record: bool = True
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """A complete, validated scenario.
+    """A complete, validated scenario: the dataclass of a scenario file, table for table.
 
     Parameters
     ----------
@@ -116,99 +76,80 @@ class Scenario:
         Short name (also the default output folder).
     description : str
         One line on what it shows.
-    source : MotionSource
-        The vehicle motion (a lap file or a synthetic manoeuvre).
+    source : LapFile or a synthetic source
+        The vehicle motion (``[source]``, its class named by ``type``: :data:`SOURCES`).
     scaling : CueScaling
-        Vehicle-to-target scaling.
-    algorithm : MpcSpec or WashoutSpec
-        The cueing algorithm.
-    reference_point : {"eye", "pivot"}
-        The point whose motion the algorithm plans: the driver's eye (default) or the
-        pivot of the tilt column.
+        Vehicle-to-target scaling (``[scaling]``).
+    algorithm : AlgorithmSpec
+        The cueing algorithm (``[algorithm]``, its class named by ``type``: a registered name or
+        ``package.module:Class``, :data:`scenarios.algorithms.ALGORITHM_TYPES`; ``mpc`` when not given).
     plant : PlantConfig
-        The platform plant.
+        The platform plant (``[plant]``).
     envelope : EnvelopeConfig
-        The safety envelope.
+        The safety envelope (``[envelope]``).
     duration_s : float or None
-        Cut the source to this length [s].
-    record : bool
-        Write the rerun recording.
+        Cut the source to this length, or pad it with rest (the envelope then parks the
+        platform) [s].
+    output : OutputSettings
+        What the run writes (``[output]``).
     """
 
     name: str
     description: str
-    source: Any
+    source: Any = typed_field(ByName(SOURCES, "source"))
     scaling: CueScaling = field(default_factory=CueScaling)
-    algorithm: Any = field(default_factory=MpcSpec)
-    reference_point: Literal["eye", "pivot"] = "eye"
+    algorithm: Any = typed_field(ALGORITHM_TYPES, default_factory=lambda: AlgorithmSpec.of("mpc"))
     plant: PlantConfig = field(default_factory=PlantConfig)
     envelope: EnvelopeConfig = field(default_factory=EnvelopeConfig)
     duration_s: float | None = None
-    record: bool = True
+    output: OutputSettings = field(default_factory=OutputSettings)
+
+    def __post_init__(self) -> None:
+        if self.duration_s is not None:
+            require_positive(self, "duration_s")
+
+    @property
+    def record(self) -> bool:
+        """Whether the run writes the rerun recording (``output.record``)."""
+        return self.output.record
 
     def summary(self) -> dict[str, Any]:
-        """The scenario as plain data (for metrics.json and reports)."""
-        algorithm_type = next((k for k, v in ALGORITHMS.items() if isinstance(self.algorithm, v)), type(self.algorithm).__name__)
-        source_type = next((k for k, v in SOURCES.items() if isinstance(self.source, v)), type(self.source).__name__)
+        """The scenario as plain data in the TOML layout (for metrics.json and reports), with
+        the algorithm's class and, for the MPC, the QP backend that runs."""
         data = to_dict(self)
-        data["source"] = {"type": source_type, **to_dict(self.source)}
-        data["algorithm"] = {"type": algorithm_type, **to_dict(self.algorithm)}
-        if isinstance(self.algorithm, MpcSpec):
-            data["algorithm"]["backend_used"] = self.algorithm.backend_name
+        if isinstance(self.algorithm, AlgorithmSpec):  # any object with build() may stand in for a spec
+            data["algorithm"]["class"] = f"{self.algorithm.cls.__module__}:{self.algorithm.cls.__qualname__}"
+            if isinstance(self.algorithm.config, MpcConfig):
+                data["algorithm"]["backend_used"] = resolve_backend(self.algorithm.config.backend)
         return data
 
 
-def _typed(table: dict[str, Any], registry: dict[str, type], where: str) -> Any:
-    table = dict(table)
-    kind = table.pop("type", None)
-    if kind not in registry:
-        raise InputError(f"{where}.type must be one of {', '.join(registry)}, got {kind!r}")
-    return from_dict(registry[kind], table, f"{where}")
-
-
 def scenario_from_dict(data: dict[str, Any], where: str = "scenario") -> Scenario:
-    """Build a :class:`Scenario` from parsed TOML (see the module docstring for the layout)."""
-    data = dict(data)
-    known = {f.name for f in dataclasses.fields(Scenario)} - {"reference_point", "record"} | {"output"}
-    unknown = set(data) - known
-    if unknown:
-        raise InputError(f"unknown top-level keys {sorted(unknown)} in {where}", fix=f"known: {sorted(known)}")
-    if "source" not in data:
-        raise InputError(f"{where} has no [source] table", fix='add [source] with type = "lap" (or a synthetic source)')
-    algorithm_table = dict(data.get("algorithm", {}))
-    kind = algorithm_table.pop("type", "mpc")
-    if kind not in ALGORITHMS:
-        raise InputError(f"algorithm.type must be one of {', '.join(ALGORITHMS)}, got {kind!r}")
-    reference_point = algorithm_table.pop("reference_point", "eye")
-    if reference_point not in ("eye", "pivot"):
-        raise InputError(f"algorithm.reference_point must be 'eye' or 'pivot', got {reference_point!r}")
-    algorithm_table["config"] = algorithm_table.pop(kind, {})
-    output = dict(data.get("output", {}))
-    record = output.pop("record", True)
-    if output or not isinstance(record, bool):
-        raise InputError(f"[output] takes only record = true/false, got {data.get('output')!r}")
-    kwargs: dict[str, Any] = {
-        "name": str(data.get("name", "scenario")),
-        "description": str(data.get("description", "")),
-        "source": _typed(data["source"], SOURCES, "source"),
-        "algorithm": from_dict(ALGORITHMS[kind], algorithm_table, "algorithm"),
-        "reference_point": reference_point,
-        "record": record,
-    }
-    for key, cls in (("scaling", CueScaling), ("plant", PlantConfig), ("envelope", EnvelopeConfig)):
-        if key in data:
-            kwargs[key] = from_dict(cls, data[key], key)
-    if data.get("duration_s") is not None:
-        duration = data["duration_s"]
-        if isinstance(duration, bool) or not isinstance(duration, (int, float)) or duration <= 0:
-            raise InputError(f"duration_s must be a positive number, got {duration!r}")
-        kwargs["duration_s"] = float(duration)
-    return Scenario(**kwargs)
+    """Build a :class:`Scenario` from parsed TOML (the layout of the module docstring); an error
+    names the file (``where``) and the key as a scenario file and ``--set`` spell it."""
+    try:
+        return from_dict(Scenario, {"name": "scenario", "description": "", **data})
+    except InputError as exc:
+        if exc.source is not None:
+            raise
+        raise InputError(exc.problem, source=where, column=exc.column, row=exc.row, fix=exc.fix) from None
 
 
 def library() -> dict[str, Path]:
     """The shipped scenarios by name."""
     return {path.stem: path for path in sorted(LIBRARY.glob("*.toml"))}
+
+
+def scenario_path(name_or_path: str) -> Path:
+    """The file of a library name (``cuebench list``) or a path; a misspelt name gets did-you-mean."""
+    shipped = library()
+    if name_or_path in shipped:
+        return shipped[name_or_path]
+    if Path(name_or_path).suffix == ".toml" or Path(name_or_path).exists():
+        return Path(name_or_path)
+    close = difflib.get_close_matches(name_or_path, list(shipped), n=3)
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
+    raise InputError(f"no scenario '{name_or_path}'", fix=f"{hint}use a TOML file, or one of: {', '.join(shipped)}")
 
 
 def load_scenario(
@@ -232,13 +173,7 @@ def load_scenario(
     Scenario
         The validated scenario.
     """
-    shipped = library()
-    if name_or_path in shipped:
-        path = shipped[name_or_path]
-    elif Path(name_or_path).suffix == ".toml" or Path(name_or_path).exists():
-        path = Path(name_or_path)
-    else:
-        raise InputError(f"no scenario '{name_or_path}'", fix=f"use a file, or one of: {', '.join(shipped)}")
+    path = scenario_path(name_or_path)
     data = load_toml(path)
     if lap is not None:
         data["source"] = {"type": "lap", "path": lap, "format": lap_format or "csv"}
@@ -246,4 +181,12 @@ def load_scenario(
         raise InputError("--format needs --lap")
     data = apply_overrides(data, overrides or [])
     data.setdefault("name", path.stem)
+    if lap is not None:
+        data["name"] = run_name(str(data["name"]), lap)
     return scenario_from_dict(data, str(path))
+
+
+def run_name(scenario_name: str, lap: str) -> str:
+    """The name of a scenario replaying ``lap``: the lap's file name (after the scenario's, unless the default)."""
+    stem = Path(lap).stem
+    return stem if scenario_name == "lap" else f"{scenario_name}-{stem}"

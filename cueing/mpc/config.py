@@ -6,13 +6,14 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from cueing.vestibular import VestibularParameters
+from cueing.vestibular import TILT_RATE_THRESHOLD_DEG_S, VestibularParameters
+from platform_model.checks import ConfigError, require_fraction, require_non_negative, require_positive
 
 
 def _check_weights(owner: object, name: str, length: int) -> None:
     values = getattr(owner, name)
     if len(values) != length or not all(math.isfinite(v) and v >= 0.0 for v in values):
-        raise ValueError(f"{type(owner).__name__}.{name} needs {length} finite weights >= 0, got {values!r}")
+        raise ConfigError(f"{type(owner).__name__}.{name} needs {length} finite weights >= 0, got {values!r}")
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ class MpcWeights:
         for name, length in (("perceived", 6), ("position", 6), ("velocity", 3), ("input", 6), ("input_rate", 6)):
             _check_weights(self, name, length)
         if not all(v > 0.0 for v in self.input_rate):
-            raise ValueError("MpcWeights.input_rate must be > 0 for every input (it keeps H positive definite)")
+            raise ConfigError("MpcWeights.input_rate must be > 0 for every input (it keeps H positive definite)")
 
 
 @dataclass(frozen=True)
@@ -72,11 +73,9 @@ class MpcConfig:
     move_spacing : {"consecutive", "geometric"}
         Where the moves sit: the first Nc steps (Wang's form as printed) or spread
         geometrically over the horizon (move blocking; the input is held between moves),
-        which lets a short control horizon plan braking late in a long prediction.
-    constrained_steps : int
-        Number of prediction steps, spread geometrically over the horizon, at which the
-        position, velocity and jack-stroke constraints are imposed [-]. The inputs are
-        constrained at every move, which is exact because they are held between moves.
+        which lets a short control horizon plan braking late in a long prediction. The
+        position, velocity and jack-stroke limits are kept at every prediction step and the
+        acceleration limits in every period, whatever the spacing (see :mod:`cueing.mpc.qp`).
     weights : MpcWeights
         Cost weights.
     vestibular : VestibularParameters
@@ -85,8 +84,9 @@ class MpcConfig:
         Fraction of the Table 1 limits, jack strokes and tilt-rate limit the predictions may
         use [-] (room for the servos' tracking error and overshoot).
     tilt_rate_limit_deg_s : float or None
-        Largest roll and pitch rate [deg/s], kept below the rotation perception threshold
-        so tilt is not felt as rotation; None: only the Table 1 rate limits apply.
+        Largest roll and pitch rate [deg/s]; by default the rotation perception threshold
+        (:data:`cueing.vestibular.TILT_RATE_THRESHOLD_DEG_S`), of which the predictions use
+        ``limit_margin``, so tilt is not felt as rotation; None: only the Table 1 rate limits apply.
     preview : bool
         Use the known future reference over the horizon (a replayed lap) instead of
         holding the current reference constant (the paper).
@@ -100,51 +100,60 @@ class MpcConfig:
         angles) corrects the controller's model state [s]; 0 moves the model onto the
         measurement at every step.
     slack_weight : float
-        Penalty on the one slack (a fraction of the limits, shared by all state rows) that
-        keeps the QP feasible when the state is already beyond a predicted constraint [-].
+        rho, the exact L1 penalty (and the weight of a small quadratic term) on each of the
+        four non-negative slacks (upper and lower side of the pose rows and of the velocity
+        rows, fractions of their limits) that keep the QP feasible from every measured state
+        (see :mod:`cueing.mpc.qp`) [-]. Above the rows' multipliers the slacks are zero
+        whenever the limits can be kept.
+    yaw_bin_deg : float or None
+        Width of the yaw bins [deg] in which the perception model is re-linearised about the
+        model's yaw (the carriages move in the ground frame, below the cockpit's yaw; see
+        :mod:`cueing.perception_model`): the QP of the bin's centre is built on first use and
+        kept, and the controller switches to it once the yaw is a quarter bin past the current
+        bin's edge (one QP set-up per switch). None: the model at yaw 0 (the paper's).
     time_budget_s : float or None
         If set, a solve slower than this counts as failed (real-time studies). Off by
         default because it makes results depend on the machine.
+    backend : {"auto", "piqp", "daqp"}
+        QP backend when the testbench builds the controller (:meth:`MpcCueing.from_config`);
+        ``auto`` takes DAQP (warm-started active set) when the ``daqp`` extra is installed,
+        else PIQP (dense interior point, always installed).
     """
 
     control_period_s: float = 0.01
     prediction_horizon: int = 72
     control_moves: int = 13
     move_spacing: Literal["consecutive", "geometric"] = "geometric"
-    constrained_steps: int = 12
     weights: MpcWeights = field(default_factory=MpcWeights)
     vestibular: VestibularParameters = field(default_factory=VestibularParameters)
     limit_margin: float = 0.95
-    tilt_rate_limit_deg_s: float | None = 3.0
+    tilt_rate_limit_deg_s: float | None = TILT_RATE_THRESHOLD_DEG_S
     preview: bool = False
     platform_delay_s: float = 0.04
     feedback_time_constant_s: float = 0.5
-    slack_weight: float = 1e6
+    slack_weight: float = 1e3
+    yaw_bin_deg: float | None = None
     time_budget_s: float | None = None
+    backend: Literal["auto", "piqp", "daqp"] = "auto"
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.control_period_s) and self.control_period_s > 0):
-            raise ValueError("MpcConfig.control_period_s must be > 0")
+        require_positive(self, "control_period_s", "slack_weight")
+        require_fraction(self, "limit_margin")
+        require_non_negative(self, "feedback_time_constant_s")
         if self.prediction_horizon < 2:
-            raise ValueError("MpcConfig.prediction_horizon must be >= 2")
+            raise ConfigError("MpcConfig.prediction_horizon must be >= 2")
         if not 1 <= self.control_moves < self.prediction_horizon:
-            raise ValueError("MpcConfig.control_moves must be in [1, prediction_horizon)")
+            raise ConfigError("MpcConfig.control_moves must be in [1, prediction_horizon)")
         if self.move_spacing not in ("consecutive", "geometric"):
-            raise ValueError("MpcConfig.move_spacing must be 'consecutive' or 'geometric'")
-        if not 1 <= self.constrained_steps <= self.prediction_horizon:
-            raise ValueError("MpcConfig.constrained_steps must be in [1, prediction_horizon]")
-        if not 0.0 < self.limit_margin <= 1.0:
-            raise ValueError("MpcConfig.limit_margin must be in (0, 1]")
+            raise ConfigError("MpcConfig.move_spacing must be 'consecutive' or 'geometric'")
         if self.tilt_rate_limit_deg_s is not None and not self.tilt_rate_limit_deg_s > 0:
-            raise ValueError("MpcConfig.tilt_rate_limit_deg_s must be > 0 or None")
+            raise ConfigError("MpcConfig.tilt_rate_limit_deg_s must be > 0 or None")
         if not (math.isfinite(self.platform_delay_s) and 0 <= self.platform_delay_s <= 1.0):
-            raise ValueError("MpcConfig.platform_delay_s must be in [0, 1] s")
-        if not (math.isfinite(self.feedback_time_constant_s) and self.feedback_time_constant_s >= 0):
-            raise ValueError("MpcConfig.feedback_time_constant_s must be >= 0")
-        if not self.slack_weight > 0:
-            raise ValueError("MpcConfig.slack_weight must be > 0")
+            raise ConfigError("MpcConfig.platform_delay_s must be in [0, 1] s")
+        if self.yaw_bin_deg is not None:
+            require_positive(self, "yaw_bin_deg")
         if self.time_budget_s is not None and not self.time_budget_s > 0:
-            raise ValueError("MpcConfig.time_budget_s must be > 0 or None")
+            raise ConfigError("MpcConfig.time_budget_s must be > 0 or None")
 
     @property
     def delay_steps(self) -> int:

@@ -1,6 +1,7 @@
 """The ``cuebench`` command: run scenarios, list them, compare algorithms, benchmark.
 
-Errors in the input (files, scenario keys) are printed as one clear message and exit with
+Errors in the input (files, scenario keys, configuration values: :class:`InputError` and
+:class:`~platform_model.checks.ConfigError`) are printed as one clear message and exit with
 status 2; other failures exit with status 1. A traceback is shown only with ``--debug``.
 """
 
@@ -15,8 +16,11 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from scenarios.errors import CuebenchError
+from platform_model.checks import ConfigError
+from scenarios.apps.folders import output_folder
 from scenarios.apps.run import RunResult, run_scenario
+from scenarios.errors import CuebenchError, InputError
+from scenarios.outputs.metrics import scaling_text
 from scenarios.scenario import library, load_scenario
 
 console = Console(stderr=True)
@@ -37,25 +41,54 @@ def run_with_progress(scenario, out_dir: Path, description: str) -> RunResult:
         return run_scenario(scenario, out_dir, progress=progress)
 
 
+def _number(value: float | None, spec: str = ".3f") -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
 def summary_table(results: dict[str, RunResult]) -> Table:
-    """Per-channel tracking and workspace use, one column per run."""
+    """Per-channel tracking and workspace use, one column per run ("n/a": the channel's target is idle)."""
     table = Table(title="cue tracking (perceived, platform vs target) and workspace use")
     table.add_column("metric")
     for name in results:
         table.add_column(name, justify="right")
     first = next(iter(results.values())).metrics
     for channel in first.channels:
-        table.add_row(f"{channel} correlation", *[f"{r.metrics.channels[channel].correlation:.3f}" for r in results.values()])
+        cells = [(r.metrics.channels[channel].correlation, r.metrics.channels[channel].gain,
+                  r.metrics.channels[channel].normalised_error) for r in results.values()]
+        table.add_row(escape(f"{channel} r / gain / norm. error [-]"),
+                      *[" / ".join(_number(v, ".2f") for v in cell) for cell in cells])
     for channel in first.channels:
-        table.add_row(f"{channel} RMSE", *[f"{r.metrics.channels[channel].rmse:.3f}" for r in results.values()])
+        unit = "m/s²" if channel.startswith("f") else "rad/s"
+        table.add_row(escape(f"{channel} RMSE [{unit}]"),
+                      *[f"{r.metrics.channels[channel].rmse:.3f}" for r in results.values()])
     for dof in first.dofs:
-        table.add_row(f"{dof} peak position use", *[f"{r.metrics.dofs[dof].position.peak_fraction:.0%}" for r in results.values()])
-    table.add_row("workspace violations (plant)", *[str(r.metrics.total_violations) for r in results.values()])
-    table.add_row("envelope interventions", *[str(sum(d.envelope_interventions for d in r.metrics.dofs.values())) for r in results.values()])
+        table.add_row(escape(f"{dof} peak use of Table 1 [%]"),
+                      *[f"{r.metrics.dofs[dof].position.peak_fraction:.0%}" for r in results.values()])
+    table.add_row(escape("workspace violations (plant) [events]"),
+                  *[str(r.metrics.total_violations) for r in results.values()])
+    table.add_row(escape("envelope interventions [events]"),
+                  *[str(sum(d.envelope_interventions for d in r.metrics.dofs.values())) for r in results.values()])
     table.add_row(escape("peak tilt rate [deg/s]"), *[f"{r.metrics.peak_tilt_rate_deg_s:.2f}" for r in results.values()])
     table.add_row(escape("solve time median / p99 [ms]"), *[f"{1e3 * r.metrics.solver.median_s:.3f} / {1e3 * r.metrics.solver.p99_s:.3f}" for r in results.values()])
-    table.add_row("real-time factor", *[f"{r.real_time_factor:.1f}x" for r in results.values()])
+    table.add_row("real-time factor [-]", *[_number(r.real_time_factor, ".1f") for r in results.values()])
     return table
+
+
+def scaling_lines(results: dict[str, RunResult]) -> list[str]:
+    """The vehicle-to-target scaling each run used (one line when they agree)."""
+    lines: dict[str, list[str]] = {}
+    for name, result in results.items():
+        lines.setdefault(scaling_text(result.metrics), []).append(name)
+    if len(lines) == 1:
+        return list(lines)
+    return [f"{text}  <- {', '.join(names)}" for text, names in lines.items()]
+
+
+def print_results(results: dict[str, RunResult]) -> None:
+    """The summary table and the scaling in force, on standard output."""
+    Console().print(summary_table(results))
+    for line in scaling_lines(results):
+        print(line)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -63,12 +96,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.no_record:
         from dataclasses import replace
 
-        scenario = replace(scenario, record=False)
-    out = Path(args.out) if args.out else Path("runs") / scenario.name
+        from scenarios.scenario import OutputSettings
+
+        scenario = replace(scenario, output=OutputSettings(record=False))
+    out = output_folder(Path("runs") / scenario.name, args.out, args.force)
     result = run_with_progress(scenario, out, f"running {scenario.name}")
     for note in result.notes:
         console.print(f"[yellow]note:[/yellow] {note}")
-    Console().print(summary_table({scenario.name: result}))
+    print_results({scenario.name: result})
     print(f"outputs in {out}/ (trace.parquet, metrics.json{', run.rrd' if scenario.record else ''})")
     if scenario.record:
         print(f"open the recording with:  rerun {out / 'run.rrd'}")
@@ -86,11 +121,39 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from scenarios.apps.compare import compare
+    from scenarios.apps.compare import compare, compare_runs
 
-    report = compare(args.scenario, args.algorithms.split(","), args.variant, args.set, Path(args.out), args.lap, args.format, run=run_with_progress)
-    Console().print(summary_table(report.results))
+    folders = [Path(item) for item in args.scenario if Path(item).is_dir()]
+    if folders:
+        if len(folders) != len(args.scenario) or len(folders) < 2:
+            raise InputError("compare takes one scenario, or two or more run folders",
+                             fix="cuebench compare runs/a runs/b")
+        if args.algorithms or args.variant or args.set or args.lap:
+            raise InputError("--algorithms, --variant, --set and --lap choose what to run; run folders are already run")
+        report = compare_runs(folders, output_folder(Path("runs") / "compare", args.out, args.force))
+        print_results(report.results)
+        print(f"report: {report.path}")
+        return 0
+    if len(args.scenario) > 1:
+        raise InputError(f"compare takes one scenario, got {len(args.scenario)}: {' '.join(args.scenario)}",
+                         fix="give one scenario (with --algorithms, --variant), or run folders")
+    args.scenario = args.scenario[0] if args.scenario else "lap"
+    args.algorithms = args.algorithms or "mpc,washout"
+    default = Path("runs") / ("compare" if args.lap is None else f"compare-{Path(args.lap).stem}")
+    out = output_folder(default, args.out, args.force)
+    report = compare(args.scenario, args.algorithms.split(","), args.variant, args.set, out, args.lap, args.format,
+                     run=run_with_progress)
+    print_results(report.results)
     print(f"report: {report.path}")
+    return 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from scenarios.apps.show import format_keys, scenario_keys
+
+    scenario = load_scenario(args.scenario, args.set, args.lap, args.format)
+    print(f"# {scenario.name}: {scenario.description}  (* = differs from the default)")
+    print(format_keys(scenario_keys(scenario)))
     return 0
 
 
@@ -102,30 +165,50 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
-    parser = argparse.ArgumentParser(prog="cuebench", description="Virtual motion-platform testbench for motion cueing.")
+    parser = argparse.ArgumentParser(
+        prog="cuebench", description="Virtual motion-platform testbench for motion cueing.",
+        epilog="Lap files: the generic CSV (time_s, a_x, a_y, a_z, w_x, w_y, w_z [, roll, pitch]), the presets "
+               "forza, tum, "
+               "iac, or any CSV through a column map (a TOML file naming each channel's column, unit and sign; "
+               "source.column_map in a scenario, see scenarios/sources/formats.py).")
     parser.add_argument("--debug", action="store_true", help="show Python tracebacks")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    def scenario_args(p: argparse.ArgumentParser) -> None:
-        p.add_argument("scenario", nargs="?", default="lap", help="a shipped scenario name (cuebench list) or a TOML file; default: lap")
-        p.add_argument("--lap", help="replay this lap file instead of the scenario's source")
-        p.add_argument("--format", help="format of --lap: csv (default), forza, tum, iac")
+    def scenario_args(p: argparse.ArgumentParser, runs: bool = False) -> None:
+        if runs:
+            p.add_argument("scenario", nargs="*", metavar="SCENARIO | RUN_DIR",
+                           help="a shipped scenario name or a TOML file (default: lap), or two or more finished run "
+                                "folders to compare without running")
+        else:
+            p.add_argument("scenario", nargs="?", default="lap",
+                           help="a shipped scenario name (cuebench list) or a TOML file; default: lap")
+        p.add_argument("--lap", help="replay this lap file instead of the scenario's source (its name names the run)")
+        p.add_argument("--format", help="format of --lap: csv (default), forza, tum, iac; any other CSV layout is read "
+                       "through a column map: --set source.column_map=map.toml (see scenarios/sources/formats.py)")
         p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario entry, e.g. algorithm.mpc.preview=true")
 
     run = sub.add_parser("run", help="run a scenario closed loop")
     scenario_args(run)
-    run.add_argument("--out", help="output folder (default runs/<name>)")
+    run.add_argument("--out", help="output folder (default runs/<name>, numbered <name>-2, ... when it is taken)")
+    run.add_argument("--force", action="store_true", help="write into the output folder even if it holds a run")
     run.add_argument("--no-record", action="store_true", help="do not write the rerun recording")
     run.set_defaults(handler=_cmd_run)
+
+    show = sub.add_parser("show", help="every key of a scenario with its value, default, unit and allowed range")
+    scenario_args(show)
+    show.set_defaults(handler=_cmd_show)
 
     lst = sub.add_parser("list", help="list the shipped scenarios")
     lst.set_defaults(handler=_cmd_list)
 
-    cmp_ = sub.add_parser("compare", help="run algorithms or tunings side by side and write a report")
-    scenario_args(cmp_)
-    cmp_.add_argument("--algorithms", default="mpc,washout", help="comma-separated: mpc, washout (default both)")
+    cmp_ = sub.add_parser("compare",
+                          help="run algorithms or tunings side by side (or read finished runs) and write a report")
+    scenario_args(cmp_, runs=True)
+    cmp_.add_argument("--algorithms", help="comma-separated algorithm types: mpc, washout, package.module:Class "
+                      "(default mpc,washout)")
     cmp_.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=VALUE[,KEY=VALUE]", help="an extra run with overrides, e.g. 'calm:algorithm.mpc.weights.input_rate=[0.3,0.45,0.05,170,400,5]'")
-    cmp_.add_argument("--out", default="runs/compare", help="output folder (default runs/compare)")
+    cmp_.add_argument("--out", help="output folder (default runs/compare or runs/compare-<lap>, numbered when taken)")
+    cmp_.add_argument("--force", action="store_true", help="write into the output folder even if it holds a comparison")
     cmp_.set_defaults(handler=_cmd_compare)
 
     bench = sub.add_parser("bench", help="measure the speed of the cueing loop and the QP backends")
@@ -145,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except CuebenchError as exc:
+    except (CuebenchError, ConfigError) as exc:
         if args.debug:
             raise
         console.print(f"[red]error:[/red] {exc}")

@@ -11,7 +11,6 @@ import argparse
 import json
 import os
 import time
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +20,8 @@ from scenarios.apps.tune.objectives import OBJECTIVES
 from scenarios.apps.tune.space import SearchSpace, apply, check_space, default_space, load_space
 from scenarios.config_io import apply_overrides, load_toml
 from scenarios.errors import InputError
-from scenarios.scenario import ALGORITHMS, Scenario, library
+from scenarios.algorithms import resolve, settings_key
+from scenarios.scenario import Scenario, library
 
 console = Console(stderr=True)
 
@@ -32,7 +32,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", nargs="*", help="training scenarios: shipped names or TOML files (default: lap)")
     p.add_argument("--lap", action="append", default=[], metavar="FILE", help="also train on this lap file (repeatable)")
     p.add_argument("--format", action="append", default=[], metavar="NAME", help="format of each --lap: csv, forza, tum, iac")
-    p.add_argument("--algorithm", default="mpc", help="mpc (default) or washout")
+    p.add_argument("--algorithm", default="mpc", help="mpc (default), washout, or package.module:Class (with --space)")
     p.add_argument("--space", help="search space TOML (default: the algorithm's shipped space)")
     p.add_argument("--trials", type=int, default=50, help="size of the study (running again adds the missing ones)")
     p.add_argument("--workers", type=int, help="trials at a time (default: the cores, or the Ray cluster's CPUs)")
@@ -58,17 +58,14 @@ def _scenario_data(name_or_path: str, algorithm: str) -> tuple[str, dict[str, An
     data.setdefault("name", path.stem)
     table = dict(data.get("algorithm", {}))
     if table.get("type", "mpc") != algorithm:  # the searched algorithm replaces the scenario's own
-        own = {f.name for f in fields(ALGORITHMS[algorithm])} | {"reference_point", algorithm}
-        table = {k: v for k, v in table.items() if k in own}
+        table = {k: v for k, v in table.items() if k in ("reference_point", settings_key(algorithm))}
     data["algorithm"] = {**table, "type": algorithm}
     return str(data["name"]), data
 
 
 def training_set(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     """The training scenarios as parsed TOML (with ``--set``), by unique name."""
-    if args.algorithm not in ALGORITHMS:
-        fix = "plugin algorithms (MODULE:CLASS) are not supported by tune yet" if ":" in args.algorithm else None
-        raise InputError(f"--algorithm must be one of {', '.join(ALGORITHMS)}, got '{args.algorithm}'", fix=fix)
+    resolve(args.algorithm)  # a registered name or package.module:Class, checked
     if args.format and len(args.format) not in (1, len(args.lap)):
         raise InputError("give one --format for all laps or one for each --lap")
     names = args.scenario or (["lap"] if not args.lap else [])

@@ -2,11 +2,11 @@
 
 Per lap (one closed-loop run in the MuJoCo plant):
 
-- **cue error**: for each of f_x, f_y and w_z, the RMS of the perceived error (platform
-  against target, both through the vestibular model) over the RMS of the perceived target
-  (1 = as bad as no motion at all), averaged with :attr:`ObjectiveConfig.channel_weights`
-  over the channels whose perceived target reaches its perception threshold somewhere in
-  the lap (a channel with nothing to feel, such as f_y in straight braking, is left out);
+- **cue error**: the run metrics' normalised error of f_x, f_y and w_z (the RMS of the
+  perceived error, platform against target, over the RMS of the perceived target: 1 = as
+  bad as no motion at all), averaged with :attr:`ObjectiveConfig.channel_weights` over the
+  channels that are not idle in the lap (a channel with nothing to feel, such as f_y in
+  straight braking, has no normalised error and is left out);
 - **false cues** [s]: the time the platform's tilt rate is above the rotation threshold
   (the run metrics' ``time_above_tilt_threshold_s``), plus the time at which a perceived
   platform cue of one of the three channels is above its threshold with the sign opposite
@@ -117,9 +117,10 @@ def score_lap(trace: str | Path, metrics: RunMetrics, config: ObjectiveConfig, p
         target, platform = read_column(trace, f"target_perceived_{c}"), read_column(trace, f"platform_perceived_{c}")
         opposite = (np.abs(platform) > threshold) & (platform * target < 0)
         wrong = opposite if wrong is None else wrong | opposite
-        if len(target) and np.abs(target).max() >= threshold:
-            errors[c] = math.sqrt(float(np.mean((platform - target) ** 2)) / float(np.mean(target**2)))
-            weight, weighted = weight + w, weighted + w * errors[c]
+        error = metrics.channels[c].normalised_error
+        if error is not None:
+            errors[c] = error
+            weight, weighted = weight + w, weighted + w * error
     cue = weighted / weight if weight > 0 else 0.0
     return LapScore(
         cue_error=cue,

@@ -147,12 +147,9 @@ def _lookup(scenario: Scenario, key: str) -> Any:
     node: Any = scenario
     parts = key.split(".")
     for depth, part in enumerate(parts):
-        if depth == 1 and parts[0] == "algorithm" and part in ("mpc", "washout"):
-            kind = type(node).__name__.removesuffix("Spec").lower()
-            if part != kind:
-                raise InputError(f"parameter {key}: the scenario '{scenario.name}' runs the {kind} algorithm, not {part}")
-            node = node.config
-            continue
+        if depth == 1 and parts[0] == "algorithm" and part not in ("reference_point", node.key):
+            raise InputError(f"parameter {key}: the scenario '{scenario.name}' runs the {node.kind} algorithm, "
+                             f"whose settings are algorithm.{node.key}")
         if not is_dataclass(node):
             raise InputError(f"parameter {key}: '{parts[depth - 1]}' is a value, not a table")
         names = [f.name for f in fields(node) if not f.name.startswith("_")]

@@ -20,6 +20,7 @@ from typing import Any
 from scenarios.apps.run import run_scenario
 from scenarios.apps.tune.objectives import LapScore, ObjectiveConfig, TrialOutcome, score_lap
 from scenarios.apps.tune.space import apply
+from scenarios.scenario import OutputSettings
 
 _SCRATCH = "/dev/shm" if Path("/dev/shm").is_dir() and os.access("/dev/shm", os.W_OK) else None
 
@@ -56,7 +57,7 @@ def evaluate(task: TrialTask) -> TrialOutcome:
     start = time.perf_counter()
     laps: dict[str, LapScore] = {}
     for name, data in task.scenarios.items():
-        scenario = replace(apply(data, task.overrides[name], name), record=False)
+        scenario = replace(apply(data, task.overrides[name], name), output=OutputSettings(record=False))
         with tempfile.TemporaryDirectory(prefix="cuebench-trial-", dir=_SCRATCH) as tmp:
             result = run_scenario(scenario, tmp)
             laps[name] = score_lap(result.trace_path, result.metrics, task.objectives, scenario.plant.control_period_s)

@@ -113,7 +113,7 @@ def test_the_ray_path_on_a_local_ray_instance_gives_feasible_trials(tmp_path):
         (["--space", "SPACE"], "unknown parameter path 'algorithm.mpc.weights.yaw'"),
         (["--ray", "127.0.0.1:9"], "the Ray cluster is unreachable"),
         (["--storage", "sqlite:////no/such/folder/study.db"], "cannot open the study storage"),
-        (["--algorithm", "mymod:MyClass"], "--algorithm must be one of"),
+        (["--algorithm", "nosuchmodule:MyClass"], "cannot import module"),
     ],
 )
 def test_bad_input_is_one_message_and_exit_2_before_any_trial(tmp_path, capsys, extra, message):

@@ -4,12 +4,12 @@ import pytest
 
 from scenarios.apps.run import run_scenario
 from scenarios.apps.tune.objectives import ObjectiveConfig, score_lap
-from scenarios.scenario import load_scenario
+from scenarios.scenario import OutputSettings, load_scenario
 
 
 @pytest.fixture(scope="module")
 def braking(tmp_path_factory):
-    scenario = replace(load_scenario("braking", ["duration_s=4"]), record=False)
+    scenario = replace(load_scenario("braking", ["duration_s=4"]), output=OutputSettings(record=False))
     return run_scenario(scenario, tmp_path_factory.mktemp("braking"))
 
 
