@@ -86,8 +86,7 @@ def test_a_raising_trial_is_recorded_as_failed_and_the_study_goes_on(tmp_path):
         '[[parameter]]\npath = "algorithm.mpc.prediction_horizon"\nlow = 2\nhigh = 3\ninteger = true\n'
         '[[parameter]]\npath = "algorithm.mpc.control_moves"\nlow = 1\nhigh = 2\ninteger = true\n'
     )
-    sets = ["--set", "algorithm.mpc.control_moves=1", "--set", "algorithm.mpc.constrained_steps=1", "--set",
-            "algorithm.mpc.prediction_horizon=3"]
+    sets = ["--set", "algorithm.mpc.control_moves=1", "--set", "algorithm.mpc.prediction_horizon=3"]
     main(["tune", *SHORT, *sets, "--space", str(space), "--trials", "6", "--workers", "1", "--seed", "0",
           "--study", str(tmp_path / "s")])
     trials = _trials(tmp_path / "s")
