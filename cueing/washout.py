@@ -154,7 +154,9 @@ class WashoutConfig:
     sway: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(2.41, 1.14, 1.31, 0.312))
     heave: TranslationalChannel = field(default_factory=lambda: TranslationalChannel(4.0, 1.0, 1.0))
     tilt_pitch: TiltChannel = field(default_factory=lambda: TiltChannel(2.11, rate_limit_deg_s=1.97))
-    tilt_roll: TiltChannel = field(default_factory=lambda: TiltChannel(4.72, rate_limit_deg_s=1.23, angle_limit_deg=14.0))
+    tilt_roll: TiltChannel = field(
+        default_factory=lambda: TiltChannel(4.72, rate_limit_deg_s=1.23, angle_limit_deg=14.0)
+    )
     roll: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.322, 1.0, 0.183))
     pitch: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.934, 1.0, 0.489))
     yaw: RotationalChannel = field(default_factory=lambda: RotationalChannel(0.216, 1.0, 0.849))

@@ -27,8 +27,20 @@ from scenarios.apps.tune.study import STUDY_NAME
 def measure(workers: int, trials: int, duration_s: float, seed: int = 0) -> tuple[float, float]:
     """One study: (trials a minute in steady state, largest worker peak memory [MiB])."""
     with tempfile.TemporaryDirectory() as tmp:
-        args = ["tune", "lap", "--set", f"duration_s={duration_s}", "--trials", str(trials), "--workers", str(workers),
-                "--seed", str(seed), "--study", tmp]
+        args = [
+            "tune",
+            "lap",
+            "--set",
+            f"duration_s={duration_s}",
+            "--trials",
+            str(trials),
+            "--workers",
+            str(workers),
+            "--seed",
+            str(seed),
+            "--study",
+            tmp,
+        ]
         if cli(args) != 0:
             raise RuntimeError("the benchmark study found no feasible tuning")
         study = optuna.load_study(study_name=STUDY_NAME, storage=f"sqlite:///{Path(tmp) / 'study.db'}")
@@ -52,7 +64,10 @@ def main(argv: list[str] | None = None) -> None:
         rows.append((workers, statistics.median(r[0] for r in runs), max(r[1] for r in runs)))
     base = rows[0][1]
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
-    print(f"\n{args.trials} trials a study, default lap {args.duration:g} s a trial; load average {load} on {os.cpu_count()} cores\n")
+    print(
+        f"\n{args.trials} trials a study, default lap {args.duration:g} s a trial; "
+        f"load average {load} on {os.cpu_count()} cores\n"
+    )
     print("| workers | trials a minute | speed-up | peak memory a worker [MiB] |\n|---|---|---|---|")
     for workers, rate, memory in rows:
         print(f"| {workers} | {rate:.1f} | {rate / base:.2f}x | {memory:.0f} |")

@@ -35,7 +35,9 @@ def verify(study_dir: str, trial: int, names: list[str], jobs: int = 2) -> list[
     study = optuna.load_study(study_name=STUDY_NAME, storage=f"sqlite:///{Path(study_dir).resolve() / 'study.db'}")
     setup = study.user_attrs["setup"]
     space = SearchSpace(tuple(Parameter(**p) for p in setup["space"]["parameters"]))
-    objectives = ObjectiveConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in setup["space"]["objectives"].items()})
+    objectives = ObjectiveConfig(
+        **{k: tuple(v) if isinstance(v, list) else v for k, v in setup["space"]["objectives"].items()}
+    )
     params = study.trials[trial].params
     tasks = []
     for name in names:
@@ -50,11 +52,26 @@ def verify(study_dir: str, trial: int, names: list[str], jobs: int = 2) -> list[
 
 def table(rows: list[tuple[str, LapScore, LapScore]], labels: tuple[str, str] = ("default", "tuned")) -> str:
     """Markdown: each measure as ``first -> second`` of each row, named by ``labels``."""
-    head = ("cue error", "tilt rate above threshold [s]", "wrong-sign cues [s]", "violations", "interventions", "HOLD steps")
-    lines = [f"{labels[0]} -> {labels[1]}:", "", "| scenario | " + " | ".join(head) + " |", "|---|" + "---|" * len(head)]
+    head = (
+        "cue error",
+        "tilt rate above threshold [s]",
+        "wrong-sign cues [s]",
+        "violations",
+        "interventions",
+        "HOLD steps",
+    )
+    lines = [
+        f"{labels[0]} -> {labels[1]}:",
+        "",
+        "| scenario | " + " | ".join(head) + " |",
+        "|---|" + "---|" * len(head),
+    ]
     for name, old, new in rows:
-        cells = [f"{old.cue_error:.3f} -> {new.cue_error:.3f}", f"{old.tilt_over_s:.2f} -> {new.tilt_over_s:.2f}",
-                 f"{old.wrong_sign_s:.2f} -> {new.wrong_sign_s:.2f}"]
+        cells = [
+            f"{old.cue_error:.3f} -> {new.cue_error:.3f}",
+            f"{old.tilt_over_s:.2f} -> {new.tilt_over_s:.2f}",
+            f"{old.wrong_sign_s:.2f} -> {new.wrong_sign_s:.2f}",
+        ]
         cells += [f"{getattr(old, k)} -> {getattr(new, k)}" for k in ("violations", "interventions", "hold_steps")]
         lines.append(f"| {Path(name).stem} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -67,8 +84,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("trial", type=int, help="trial number")
     parser.add_argument("scenarios", nargs="+", help="shipped scenario names or TOML files")
     parser.add_argument("--jobs", type=int, default=2, help="parallel runs")
-    parser.add_argument("--trial-first", action="store_true", help="show the trial before the shipped default "
-                        "(to compare an old default, kept as a trial, with the shipped one)")
+    parser.add_argument(
+        "--trial-first",
+        action="store_true",
+        help="show the trial before the shipped default "
+        "(to compare an old default, kept as a trial, with the shipped one)",
+    )
     args = parser.parse_args(argv)
     rows = verify(args.study, args.trial, args.scenarios, args.jobs)
     labels = ("shipped default", f"trial {args.trial}")

@@ -16,11 +16,11 @@ from typing import Any
 
 from rich.console import Console
 
+from scenarios.algorithms import resolve, settings_key
 from scenarios.apps.tune.objectives import OBJECTIVES
 from scenarios.apps.tune.space import SearchSpace, apply, check_space, default_space, load_space
 from scenarios.config_io import apply_overrides, load_toml
 from scenarios.errors import InputError
-from scenarios.algorithms import resolve, settings_key
 from scenarios.scenario import Scenario, library
 
 console = Console(stderr=True)
@@ -30,8 +30,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``tune`` with the command's subparsers."""
     p = sub.add_parser("tune", help="search an algorithm's tuning (Optuna, multi-objective, resumable)")
     p.add_argument("scenario", nargs="*", help="training scenarios: shipped names or TOML files (default: lap)")
-    p.add_argument("--lap", action="append", default=[], metavar="FILE", help="also train on this lap file (repeatable)")
-    p.add_argument("--format", action="append", default=[], metavar="NAME", help="format of each --lap: csv, forza, tum, iac")
+    p.add_argument(
+        "--lap", action="append", default=[], metavar="FILE", help="also train on this lap file (repeatable)"
+    )
+    p.add_argument(
+        "--format", action="append", default=[], metavar="NAME", help="format of each --lap: csv, forza, tum, iac"
+    )
     p.add_argument("--algorithm", default="mpc", help="mpc (default), washout, or package.module:Class (with --space)")
     p.add_argument("--space", help="search space TOML (default: the algorithm's shipped space)")
     p.add_argument("--trials", type=int, default=50, help="size of the study (running again adds the missing ones)")
@@ -40,9 +44,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--storage", metavar="URL", help="Optuna storage URL (default: sqlite:///STUDY/study.db)")
     p.add_argument("--study", default="runs/tune", metavar="DIR", help="study folder (default runs/tune)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sampler")
-    p.add_argument("--seed-from", metavar="DIR", help="start a new study with the Pareto front of this study folder's "
-                   "study.db (same space; e.g. a screening on shorter laps)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override an entry of every scenario")
+    p.add_argument(
+        "--seed-from",
+        metavar="DIR",
+        help="start a new study with the Pareto front of this study folder's "
+        "study.db (same space; e.g. a screening on shorter laps)",
+    )
+    p.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override an entry of every scenario"
+    )
     p.set_defaults(handler=main)
 
 
@@ -86,7 +96,7 @@ def training_set(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
 
 def _built(scenarios: dict[str, dict[str, Any]]) -> dict[str, Scenario]:
     built = {name: apply(data, [], name) for name, data in scenarios.items()}
-    for name, scenario in built.items():
+    for scenario in built.values():
         if hasattr(scenario.source, "read"):
             scenario.source.read()  # an unreadable lap file fails here, not in every trial
     return built
@@ -143,7 +153,11 @@ def main(args: argparse.Namespace) -> int:
             console.print(f"trial {trial.number}: [red]failed[/red] {trial.user_attrs.get('error', '')}")
             return
         values = ", ".join(f"{n} {v:.3f}" for n, v in zip(OBJECTIVES, trial.values))
-        state = "feasible" if trial.user_attrs["feasible"] else f"[yellow]infeasible[/yellow] ({trial.user_attrs['reason']})"
+        state = (
+            "feasible"
+            if trial.user_attrs["feasible"]
+            else f"[yellow]infeasible[/yellow] ({trial.user_attrs['reason']})"
+        )
         console.print(f"trial {trial.number}: {values}; {state}", soft_wrap=True)
 
     try:
@@ -152,7 +166,10 @@ def main(args: argparse.Namespace) -> int:
         executor.close()
         exported = write_outputs(study.trials, space, scenarios, built, folder, header)
     wall = time.perf_counter() - start
-    print(f"{ran} trials in {wall:.1f} s ({60 * ran / wall:.1f} a minute); outputs in {folder}/ (report.md, trials.parquet, pareto.png)")
+    print(
+        f"{ran} trials in {wall:.1f} s ({60 * ran / wall:.1f} a minute); "
+        f"outputs in {folder}/ (report.md, trials.parquet, pareto.png)"
+    )
     for item in exported:
         print(f"{item.label} (trial {item.trial}): cuebench run {item.path}")
     return 0 if exported else 3

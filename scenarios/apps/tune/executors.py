@@ -75,7 +75,10 @@ def _check_reachable(address: str) -> None:
     try:
         socket.create_connection((host, int(port)), timeout=3.0).close()
     except OSError as exc:
-        raise InputError(f"--ray {address}: the Ray cluster is unreachable ({exc.strerror or exc})", fix="start it with `ray start --head`, or check the address") from None
+        raise InputError(
+            f"--ray {address}: the Ray cluster is unreachable ({exc.strerror or exc})",
+            fix="start it with `ray start --head`, or check the address",
+        ) from None
 
 
 class RayExecutor:
@@ -104,8 +107,12 @@ class RayExecutor:
                 # the workers import this very source tree (an editable or a source checkout)
                 root = str(Path(__file__).resolve().parents[3])
                 path = os.pathsep.join(filter(None, (root, os.environ.get("PYTHONPATH"))))
-                ray.init(num_cpus=workers or os.cpu_count(), include_dashboard=False, log_to_driver=False,
-                         runtime_env={"env_vars": {"PYTHONPATH": path}})
+                ray.init(
+                    num_cpus=workers or os.cpu_count(),
+                    include_dashboard=False,
+                    log_to_driver=False,
+                    runtime_env={"env_vars": {"PYTHONPATH": path}},
+                )
             else:
                 ray.init(address=address, log_to_driver=False)
         except (ConnectionError, RuntimeError, ValueError) as exc:

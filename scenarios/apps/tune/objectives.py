@@ -61,15 +61,23 @@ class ObjectiveConfig:
     yaw_rate_threshold_deg_s: float = 2.6
 
     def __post_init__(self) -> None:
-        if len(self.channel_weights) != len(CHANNELS) or not all(w >= 0 for w in self.channel_weights) or not any(self.channel_weights):
-            raise ValueError(f"channel_weights needs {len(CHANNELS)} weights >= 0, not all 0, got {self.channel_weights!r}")
+        if (
+            len(self.channel_weights) != len(CHANNELS)
+            or not all(w >= 0 for w in self.channel_weights)
+            or not any(self.channel_weights)
+        ):
+            raise ValueError(
+                f"channel_weights needs {len(CHANNELS)} weights >= 0, not all 0, got {self.channel_weights!r}"
+            )
         if not (self.force_threshold_m_s2 > 0 and self.yaw_rate_threshold_deg_s > 0):
             raise ValueError("the perception thresholds must be > 0")
 
     @property
     def thresholds(self) -> np.ndarray:
         """Thresholds of f_x, f_y [m/s^2] and w_z [rad/s]."""
-        return np.array([self.force_threshold_m_s2, self.force_threshold_m_s2, math.radians(self.yaw_rate_threshold_deg_s)])
+        return np.array(
+            [self.force_threshold_m_s2, self.force_threshold_m_s2, math.radians(self.yaw_rate_threshold_deg_s)]
+        )
 
 
 @dataclass(frozen=True)
@@ -178,7 +186,9 @@ class TrialOutcome:
         """Why the trial is infeasible, lap by lap ('' when it is feasible)."""
         parts = []
         for name, lap in self.laps.items():
-            what = [f"{n} {v}" for n, v in zip(CONSTRAINTS[:3], (lap.violations, lap.interventions, lap.hold_steps)) if v]
+            what = [
+                f"{n} {v}" for n, v in zip(CONSTRAINTS[:3], (lap.violations, lap.interventions, lap.hold_steps)) if v
+            ]
             if not lap.finished:
                 what.append("fault")
             if what:

@@ -134,7 +134,9 @@ def plot_pareto(trials: list[FrozenTrial], path: Path) -> None:
 
 def _row(name: str, trial: FrozenTrial, laps: list[str]) -> str:
     scores = trial.user_attrs["laps"]
-    per_lap = " | ".join(f"{scores[n]['cue_error']:.3f} / {scores[n]['tilt_over_s'] + scores[n]['wrong_sign_s']:.2f}" for n in laps)
+    per_lap = " | ".join(
+        f"{scores[n]['cue_error']:.3f} / {scores[n]['tilt_over_s'] + scores[n]['wrong_sign_s']:.2f}" for n in laps
+    )
     return f"| {name} | {trial.values[0]:.3f} | {trial.values[1]:.3f} | {trial.values[2]:.2f} | {per_lap} |"
 
 
@@ -145,12 +147,17 @@ def report(trials: list[FrozenTrial], space: SearchSpace, laps: list[str], heade
     complete = [t for t in trials if t.state == TrialState.COMPLETE]
     failed = [t for t in trials if t.state == TrialState.FAIL]
     lines = [
-        "# Tuning study", "", header, "",
+        "# Tuning study",
+        "",
+        header,
+        "",
         f"{len(complete)} trials completed ({sum(_feasible(t) for t in complete)} feasible), {len(failed)} failed; "
         f"{len(front)} on the feasible Pareto front. Objectives (minimised): mean and worst lap's cue error "
         "(normalised perceived error of f_x, f_y, w_z), false-cue time over all laps (tilt rate above the "
-        "threshold, perceived cue above threshold with the wrong sign).", "",
-        "Per lap: cue error [-] / false-cue time [s].", "",
+        "threshold, perceived cue above threshold with the wrong sign).",
+        "",
+        "Per lap: cue error [-] / false-cue time [s].",
+        "",
         "| trial | mean cue error | worst lap | false cues [s] | " + " | ".join(laps) + " |",
         "|---|---|---|---|" + "---|" * len(laps),
     ]
@@ -164,14 +171,25 @@ def report(trials: list[FrozenTrial], space: SearchSpace, laps: list[str], heade
     lines += ["", "'better': beats the default on every lap's cue error with no more false-cue time over all laps.", ""]
     shown = [(label, t) for label, t in (("default", default), ("knee", best), ("better", chosen)) if t is not None]
     if shown:
-        lines += ["## Parameters", "", "| parameter | " + " | ".join(f"{label} (#{t.number})" for label, t in shown) + " |",
-                  "|---|" + "---|" * len(shown)]
-        lines += [f"| `{p.path}` | " + " | ".join(f"{t.params[p.path]:.4g}" for _, t in shown) + " |" for p in space.parameters]
+        lines += [
+            "## Parameters",
+            "",
+            "| parameter | " + " | ".join(f"{label} (#{t.number})" for label, t in shown) + " |",
+            "|---|" + "---|" * len(shown),
+        ]
+        lines += [
+            f"| `{p.path}` | " + " | ".join(f"{t.params[p.path]:.4g}" for _, t in shown) + " |"
+            for p in space.parameters
+        ]
     infeasible = [t for t in complete if not _feasible(t)][:10]
     if infeasible:
-        lines += ["", "## Infeasible trials (first ten)", ""] + [f"- #{t.number}: {t.user_attrs.get('reason')}" for t in infeasible]
+        lines += ["", "## Infeasible trials (first ten)", ""] + [
+            f"- #{t.number}: {t.user_attrs.get('reason')}" for t in infeasible
+        ]
     if failed:
-        lines += ["", "## Failed trials", ""] + [f"- #{t.number}: {t.user_attrs.get('error', '?')}" for t in failed[:10]]
+        lines += ["", "## Failed trials", ""] + [
+            f"- #{t.number}: {t.user_attrs.get('error', '?')}" for t in failed[:10]
+        ]
     return "\n".join(lines) + "\n"
 
 
@@ -214,8 +232,13 @@ class ExportedTuning:
     path: Path
 
 
-def export_best(trials: list[FrozenTrial], space: SearchSpace, scenarios: dict[str, dict[str, Any]],
-                built: dict[str, Scenario], folder: Path) -> list[ExportedTuning]:
+def export_best(
+    trials: list[FrozenTrial],
+    space: SearchSpace,
+    scenarios: dict[str, dict[str, Any]],
+    built: dict[str, Scenario],
+    folder: Path,
+) -> list[ExportedTuning]:
     """Write ``best/knee-<scenario>.toml`` (and ``better-``) for every training scenario."""
     default = default_trial(trials)
     chosen = (("knee", knee(pareto_front(trials))), ("better", better_than_default(trials, default)))
@@ -237,8 +260,14 @@ def export_best(trials: list[FrozenTrial], space: SearchSpace, scenarios: dict[s
     return written
 
 
-def write_outputs(trials: list[FrozenTrial], space: SearchSpace, scenarios: dict[str, dict[str, Any]],
-                  built: dict[str, Scenario], folder: Path, header: str) -> list[ExportedTuning]:
+def write_outputs(
+    trials: list[FrozenTrial],
+    space: SearchSpace,
+    scenarios: dict[str, dict[str, Any]],
+    built: dict[str, Scenario],
+    folder: Path,
+    header: str,
+) -> list[ExportedTuning]:
     """Write every output of the study folder (see the module docstring)."""
     laps = list(scenarios)
     pq.write_table(trials_table(trials, space, laps), folder / "trials.parquet")

@@ -28,10 +28,10 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from scenarios.apps.tune.objectives import ObjectiveConfig
 from scenarios.config_io import apply_overrides, from_dict, load_toml
 from scenarios.errors import InputError
 from scenarios.scenario import Scenario, scenario_from_dict
-from scenarios.apps.tune.objectives import ObjectiveConfig
 
 SPACES: Path = Path(str(resources.files("scenarios.apps.tune") / "spaces"))
 """Folder of the shipped default spaces (``mpc.toml``, ``washout.toml``)."""
@@ -119,7 +119,9 @@ def load_space(path: str | Path) -> SearchSpace:
     data = load_toml(path)
     unknown = set(data) - {"parameter", "objectives"}
     if unknown:
-        raise InputError(f"unknown tables {sorted(unknown)}", source=str(path), fix="a space has [[parameter]] and [objectives]")
+        raise InputError(
+            f"unknown tables {sorted(unknown)}", source=str(path), fix="a space has [[parameter]] and [objectives]"
+        )
     items = data.get("parameter", [])
     if not isinstance(items, list):
         raise InputError("'parameter' must be an array of tables ([[parameter]])", source=str(path))
@@ -138,7 +140,9 @@ def default_space(algorithm: str) -> SearchSpace:
     path = SPACES / f"{algorithm}.toml"
     if not path.exists():
         known = ", ".join(p.stem for p in sorted(SPACES.glob("*.toml")))
-        raise InputError(f"no default search space for algorithm '{algorithm}'", fix=f"pass --space FILE.toml (shipped: {known})")
+        raise InputError(
+            f"no default search space for algorithm '{algorithm}'", fix=f"pass --space FILE.toml (shipped: {known})"
+        )
     return load_space(path)
 
 
@@ -148,8 +152,10 @@ def _lookup(scenario: Scenario, key: str) -> Any:
     parts = key.split(".")
     for depth, part in enumerate(parts):
         if depth == 1 and parts[0] == "algorithm" and part not in ("reference_point", node.key):
-            raise InputError(f"parameter {key}: the scenario '{scenario.name}' runs the {node.kind} algorithm, "
-                             f"whose settings are algorithm.{node.key}")
+            raise InputError(
+                f"parameter {key}: the scenario '{scenario.name}' runs the {node.kind} algorithm, "
+                f"whose settings are algorithm.{node.key}"
+            )
         if not is_dataclass(node):
             raise InputError(f"parameter {key}: '{parts[depth - 1]}' is a value, not a table")
         names = [f.name for f in fields(node) if not f.name.startswith("_")]
@@ -230,4 +236,6 @@ def check_space(space: SearchSpace, scenarios: dict[str, dict[str, Any]]) -> Non
                 try:
                     apply(data, overrides(space, base, {**start, p.path: bound}), name)
                 except InputError as exc:
-                    raise InputError(f"parameter {p.path} = {bound} is refused in scenario '{name}': {exc.problem}") from None
+                    raise InputError(
+                        f"parameter {p.path} = {bound} is refused in scenario '{name}': {exc.problem}"
+                    ) from None

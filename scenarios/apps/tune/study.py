@@ -151,7 +151,9 @@ def run_study(
     """
     for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
         if stale.state == TrialState.RUNNING:
-            _fail(study, optuna.trial.Trial(study, stale._trial_id), "interrupted (the process running the study stopped)")
+            _fail(
+                study, optuna.trial.Trial(study, stale._trial_id), "interrupted (the process running the study stopped)"
+            )
     start, new = defaults(space, next(iter(built.values()))), not study.trials
     if new and all(p.low <= start[p.path] <= p.high for p in space.parameters):
         study.enqueue_trial(start, user_attrs={"default": True})

@@ -31,7 +31,13 @@ def test_a_small_study_writes_every_output_and_its_best_tuning_runs(small_study,
     table = pq.read_table(folder / "trials.parquet").to_pylist()
     assert [row["number"] for row in table] == [0, 1, 2]
     assert table[0]["default"] and all(row["state"] == "COMPLETE" for row in table)
-    assert {"cue_error_mean", "false_cue_s", "violations", "algorithm.mpc.weights.position[5]", "slalom.cue_error"} <= set(table[0])
+    assert {
+        "cue_error_mean",
+        "false_cue_s",
+        "violations",
+        "algorithm.mpc.weights.position[5]",
+        "slalom.cue_error",
+    } <= set(table[0])
     assert "| default (#0)" in (folder / "report.md").read_text()
     knee = folder / "best" / "knee-slalom.toml"
     assert main(["run", str(knee), "--out", str(tmp_path / "run")]) == 0
@@ -53,7 +59,12 @@ def test_a_study_seeded_from_a_screening_starts_with_its_pareto_front(small_stud
 
     _, screening = small_study
     front = [t.params for t in pareto_front(_trials(screening))]
-    assert main(["tune", *SHORT, "--trials", "2", "--workers", "1", "--seed-from", str(screening), "--study", str(tmp_path)]) == 0
+    assert (
+        main(
+            ["tune", *SHORT, "--trials", "2", "--workers", "1", "--seed-from", str(screening), "--study", str(tmp_path)]
+        )
+        == 0
+    )
     trials = _trials(tmp_path)
     assert trials[0].user_attrs["default"] and trials[1].params in front and "seeded_from" in trials[1].user_attrs
 
@@ -61,7 +72,10 @@ def test_a_study_seeded_from_a_screening_starts_with_its_pareto_front(small_stud
 def test_one_worker_and_a_fixed_seed_reproduce_the_trials(tmp_path):
     runs = []
     for name in ("a", "b"):
-        assert main(["tune", *SHORT, "--trials", "3", "--workers", "1", "--seed", "7", "--study", str(tmp_path / name)]) == 0
+        assert (
+            main(["tune", *SHORT, "--trials", "3", "--workers", "1", "--seed", "7", "--study", str(tmp_path / name)])
+            == 0
+        )
         runs.append([(t.params, t.values) for t in _trials(tmp_path / name)])
     assert runs[0] == runs[1]
     assert runs[0][1][0] != runs[0][2][0]
@@ -70,8 +84,22 @@ def test_one_worker_and_a_fixed_seed_reproduce_the_trials(tmp_path):
 def test_a_space_that_forces_violations_marks_trials_infeasible_with_the_reason(tmp_path):
     space = tmp_path / "space.toml"
     space.write_text('[[parameter]]\npath = "algorithm.washout.sway.gain"\nlow = 20.0\nhigh = 40.0\n')
-    code = main(["tune", *SHORT, "--algorithm", "washout", "--space", str(space), "--trials", "2", "--workers", "1",
-                 "--study", str(tmp_path / "s")])
+    code = main(
+        [
+            "tune",
+            *SHORT,
+            "--algorithm",
+            "washout",
+            "--space",
+            str(space),
+            "--trials",
+            "2",
+            "--workers",
+            "1",
+            "--study",
+            str(tmp_path / "s"),
+        ]
+    )
     assert code == 3  # nothing feasible to export
     rows = pq.read_table(tmp_path / "s" / "trials.parquet").to_pylist()
     assert len(rows) == 2 and not any(row["feasible"] for row in rows)
@@ -87,12 +115,29 @@ def test_a_raising_trial_is_recorded_as_failed_and_the_study_goes_on(tmp_path):
         '[[parameter]]\npath = "algorithm.mpc.control_moves"\nlow = 1\nhigh = 2\ninteger = true\n'
     )
     sets = ["--set", "algorithm.mpc.control_moves=1", "--set", "algorithm.mpc.prediction_horizon=3"]
-    main(["tune", *SHORT, *sets, "--space", str(space), "--trials", "6", "--workers", "1", "--seed", "0",
-          "--study", str(tmp_path / "s")])
+    main(
+        [
+            "tune",
+            *SHORT,
+            *sets,
+            "--space",
+            str(space),
+            "--trials",
+            "6",
+            "--workers",
+            "1",
+            "--seed",
+            "0",
+            "--study",
+            str(tmp_path / "s"),
+        ]
+    )
     trials = _trials(tmp_path / "s")
     failed = [t for t in trials if t.state == optuna.trial.TrialState.FAIL]
     assert len(trials) == 6 and failed
-    assert all(t.params["algorithm.mpc.control_moves"] == t.params["algorithm.mpc.prediction_horizon"] == 2 for t in failed)
+    assert all(
+        t.params["algorithm.mpc.control_moves"] == t.params["algorithm.mpc.prediction_horizon"] == 2 for t in failed
+    )
     assert all("control_moves" in t.user_attrs["error"] for t in failed)
     assert any(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
 

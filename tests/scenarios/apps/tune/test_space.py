@@ -1,7 +1,15 @@
 import pytest
 
 from scenarios.apps.tune.command import _scenario_data
-from scenarios.apps.tune.space import Parameter, SearchSpace, check_space, default_space, defaults, load_space, overrides
+from scenarios.apps.tune.space import (
+    Parameter,
+    SearchSpace,
+    check_space,
+    default_space,
+    defaults,
+    load_space,
+    overrides,
+)
 from scenarios.errors import InputError
 from scenarios.scenario import load_scenario
 
@@ -17,10 +25,16 @@ def test_shipped_spaces_resolve_and_hold_the_shipped_default(algorithm):
 
 
 def test_array_elements_merge_into_one_override_and_keep_the_others():
-    space = SearchSpace((Parameter("algorithm.mpc.weights.position[5]", 0.1, 5.0, log=True),
-                         Parameter("algorithm.mpc.weights.position[0]", 0.01, 1.0)))
+    space = SearchSpace(
+        (
+            Parameter("algorithm.mpc.weights.position[5]", 0.1, 5.0, log=True),
+            Parameter("algorithm.mpc.weights.position[0]", 0.01, 1.0),
+        )
+    )
     scenario = load_scenario("lap")
-    items = overrides(space, scenario, {"algorithm.mpc.weights.position[5]": 0.2, "algorithm.mpc.weights.position[0]": 0.5})
+    items = overrides(
+        space, scenario, {"algorithm.mpc.weights.position[5]": 0.2, "algorithm.mpc.weights.position[0]": 0.5}
+    )
     tuned = load_scenario("lap", items)
     expected = (0.5,) + scenario.algorithm.config.weights.position[1:5] + (0.2,)
     assert items == [f"algorithm.mpc.weights.position={list(expected)!r}"]
