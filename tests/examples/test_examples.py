@@ -2,6 +2,7 @@
 
 import json
 
+from cueing.mpc.config import MpcWeights
 from examples import scripted_run
 
 
@@ -9,7 +10,8 @@ def test_scripted_run_builds_runs_and_reads_the_metrics_back(tmp_path, capsys):
     metrics = scripted_run.main(str(tmp_path), duration_s=3.0)
     assert metrics == json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["scenario"]["source"]["type"] == "slalom" and metrics["finished"]
-    assert metrics["scenario"]["algorithm"]["mpc"]["weights"]["position"][3:5] == [30.0, 48.0]
+    doubled = [2 * w for w in MpcWeights().position[3:5]]  # roll and pitch, twice the default
+    assert metrics["scenario"]["algorithm"]["mpc"]["weights"]["position"][3:5] == doubled
     assert metrics["channels"]["f_y"]["correlation"] > 0.5 and metrics["total_violations"] == 0
     out = capsys.readouterr().out
     assert "f_y: correlation" in out and "after 1 s the eye is at y" in out
