@@ -163,6 +163,18 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return bench_main(args)
 
 
+def _cmd_live(args: argparse.Namespace) -> int:
+    from scenarios.apps.live import main as live_main
+
+    return live_main(args)
+
+
+def _cmd_replay_udp(args: argparse.Namespace) -> int:
+    from scenarios.apps.replay_udp import main as replay_main
+
+    return replay_main(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
     parser = argparse.ArgumentParser(
@@ -220,6 +232,17 @@ def build_parser() -> argparse.ArgumentParser:
     from scenarios.apps.tune.command import add_parser as add_tune
 
     add_tune(sub)
+
+    from scenarios.apps.live import add_arguments as live_arguments
+    from scenarios.apps.replay_udp import add_arguments as replay_arguments
+
+    live = sub.add_parser("live", help="cue telemetry packets (UDP) in real time; watch the platform live")
+    live_arguments(live)
+    live.set_defaults(handler=_cmd_live)
+
+    replay_udp = sub.add_parser("replay-udp", help="send a lap file as telemetry packets in real time (UDP)")
+    replay_arguments(replay_udp)
+    replay_udp.set_defaults(handler=_cmd_replay_udp)
     return parser
 
 

@@ -41,26 +41,54 @@ PHASES = ("reference", "algorithm", "envelope", "plant command", "physics", "tra
 and the outputs."""
 
 
-class _Outputs:
-    """The trace (always) and the recording (when the scenario records), fed step by step."""
+class RunOutputs:
+    """The trace (always) and the recording (when the scenario records, or to a viewer), fed step by step.
 
-    def __init__(self, out: Path, scenario: Scenario, loop: ClosedLoop, chunk_rows: int) -> None:
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output folder.
+    scenario : Scenario
+        The scenario run (its summary goes into the trace's metadata).
+    loop : ClosedLoop
+        The loop watched.
+    chunk_rows : int
+        Steps per trace and recording chunk.
+    viewer : str, optional
+        Also stream the recording to the rerun viewer at this URL (live mode).
+    finish_rows : int, optional
+        Perceive and record every this many steps instead of once a chunk, while the trace
+        keeps row groups of ``chunk_rows`` (live mode: a viewer sees the rows soon, and no
+        step waits for a whole chunk's recording).
+    """
+
+    def __init__(
+        self,
+        out: Path,
+        scenario: Scenario,
+        loop: ClosedLoop,
+        chunk_rows: int,
+        viewer: str | None = None,
+        finish_rows: int | None = None,
+    ) -> None:
         self.plant = plant = loop.plant
         self.chunk_rows = chunk_rows
         self.perception = StreamingPerception(loop.control_period_s, VestibularParameters())
         self.recording = None
-        if scenario.record:
+        if scenario.record or viewer is not None:
             ranges = plant.model.actuator_ctrlrange[[plant.model.actuator(a).id for a in ACTUATORS]]
-            self.recording = RunRecording(out / "run.rrd", plant.model, plant.limits, ranges, scenario.name)
+            path = out / "run.rrd" if scenario.record else None
+            self.recording = RunRecording(path, plant.model, plant.limits, ranges, scenario.name, viewer)
             self.bodies = np.empty((chunk_rows, len(MOVING_BODIES), 7))
             self.legs = np.empty((chunk_rows, 3, 2, 3))
         metadata = {"scenario": json.dumps(scenario.summary())}
-        self.trace = TraceWriter(out / "trace.parquet", metadata, chunk_rows, self._finish_chunk)
+        self.trace = TraceWriter(out / "trace.parquet", metadata, chunk_rows, self._finish_chunk, finish_rows)
 
-    def _finish_chunk(self, rows: np.ndarray) -> None:
+    def _finish_chunk(self, rows: np.ndarray, first: int) -> None:
         rows[:, PLATFORM_PERCEIVED_COLUMNS] = self.perception.process(rows[:, PLATFORM_COLUMNS])
         if self.recording is not None:
-            self.recording.write(rows, self.bodies[: len(rows)], self.legs[: len(rows)])
+            i = first % self.chunk_rows
+            self.recording.write(rows, self.bodies[i : i + len(rows)], self.legs[i : i + len(rows)])
 
     def capture(self, k: int) -> None:
         """Keep the rig's body and leg poses now, at the start of step ``k`` (recording only)."""
@@ -93,7 +121,7 @@ class _Drive:
     phase_time_s: dict[str, float]
 
 
-def _drive(loop: ClosedLoop, outputs: _Outputs, progress: Callable[[int, int], None] | None) -> _Drive:
+def _drive(loop: ClosedLoop, outputs: RunOutputs, progress: Callable[[int, int], None] | None) -> _Drive:
     """Run the loop to its end with the outputs on it; keep what an interruption leaves."""
     steps = loop.steps
     totals = [0.0] * len(PHASES)
@@ -156,7 +184,7 @@ def run_scenario(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     loop = build_loop(scenario, algorithm)
-    outputs = _Outputs(out, scenario, loop, chunk_rows)
+    outputs = RunOutputs(out, scenario, loop, chunk_rows)
     drive = _drive(loop, outputs, progress)
     rows = outputs.trace.rows_written
     if progress is not None:
