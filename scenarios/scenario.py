@@ -11,7 +11,7 @@ A scenario file has these tables (all optional but ``[source]``)::
     path = ""                    # lap: empty = the embedded default lap
 
     [scaling]                    # scenarios.targets.CueScaling
-    [algorithm]                  # type = mpc | washout | package.module:Class; reference_point = eye | pivot
+    [algorithm]                  # type = mpc | washout | optimal | package.module:Class; reference_point = eye | pivot
     [algorithm.mpc]              # cueing.mpc.config.MpcConfig (nested: weights, vestibular)
     [algorithm.washout]          # cueing.washout.WashoutConfig (with type = washout)
                                  # (any algorithm: [algorithm.<name>], its Config: scenarios.algorithms)

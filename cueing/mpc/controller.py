@@ -254,6 +254,12 @@ class MpcCueing:
         """Future reference steps used (horizon plus delay in preview mode, else 0)."""
         return self.config.prediction_horizon + self._delay if self.config.preview else 0
 
+    @property
+    def last_input(self) -> np.ndarray:
+        """Model input applied in the last step: accelerations [m/s^2], Euler rates [rad/s], (6,)
+        (the offline optimum's objective is evaluated on it: :mod:`cueing.optimal.evaluate`)."""
+        return self._u_prev.copy()
+
     def last_plan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The state the last successful QP was built from, and its moves.
 

@@ -18,6 +18,8 @@ from rich.table import Table
 
 from platform_model.checks import ConfigError
 from scenarios.apps.folders import output_folder
+from scenarios.outputs.cue_error import relative_to_optimum
+from scenarios.outputs.false_cues import totals
 from scenarios.apps.run import RunResult, run_scenario
 from scenarios.errors import CuebenchError, InputError
 from scenarios.outputs.metrics import scaling_text
@@ -71,6 +73,10 @@ def summary_table(results: dict[str, RunResult]) -> Table:
     table.add_row(escape("peak tilt rate [deg/s]"), *[f"{r.metrics.peak_tilt_rate_deg_s:.2f}" for r in results.values()])
     table.add_row(escape("solve time median / p99 [ms]"), *[f"{1e3 * r.metrics.solver.median_s:.3f} / {1e3 * r.metrics.solver.p99_s:.3f}" for r in results.values()])
     table.add_row("real-time factor [-]", *[_number(r.real_time_factor, ".1f") for r in results.values()])
+    add_false_cue_rows(table, results)
+    ratios = relative_to_optimum(results)
+    if ratios is not None:
+        table.add_row("cue error / optimum's [-]", *[f"{v:.2f}" for v in ratios.values()])
     return table
 
 
@@ -89,6 +95,17 @@ def print_results(results: dict[str, RunResult]) -> None:
     Console().print(summary_table(results))
     for line in scaling_lines(results):
         print(line)
+
+
+def add_false_cue_rows(table: Table, results: dict[str, RunResult]) -> None:
+    """False-cue times (above the perception thresholds) and the tracking under the second vestibular set."""
+    sums = [totals(r.metrics.false_cues) for r in results.values()]
+    labels = {"wrong_sign_s": "wrong-sign cues", "rotation_leak_s": "rotation leaks", "missing_s": "missing cues"}
+    for key, label in labels.items():
+        table.add_row(escape(f"{label}, above threshold [s]"), *[f"{t[key]:.1f}" for t in sums])
+    for channel in ("f_x", "f_y"):
+        table.add_row(f"{channel} correlation (Reid-Nahon model)",
+                      *[f"{r.metrics.perceived_reid_nahon[channel].correlation:.3f}" for r in results.values()])
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -141,8 +158,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     args.algorithms = args.algorithms or "mpc,washout"
     default = Path("runs") / ("compare" if args.lap is None else f"compare-{Path(args.lap).stem}")
     out = output_folder(default, args.out, args.force)
+    horizons = [float(v) for v in args.preview_horizons.split(",")] if args.preview_horizons else None
     report = compare(args.scenario, args.algorithms.split(","), args.variant, args.set, out, args.lap, args.format,
-                     run=run_with_progress)
+                     run=run_with_progress, preview_horizons_s=horizons)
     print_results(report.results)
     print(f"report: {report.path}")
     return 0
@@ -161,6 +179,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from scenarios.apps.bench import main as bench_main
 
     return bench_main(args)
+
+
+def _cmd_freqresp(args: argparse.Namespace) -> int:
+    from scenarios.apps.freqresp import main as freqresp_main
+
+    return freqresp_main(args, progress=lambda line: console.print(f"freqresp: {line}"))
 
 
 def _cmd_live(args: argparse.Namespace) -> int:
@@ -216,11 +240,12 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_ = sub.add_parser("compare",
                           help="run algorithms or tunings side by side (or read finished runs) and write a report")
     scenario_args(cmp_, runs=True)
-    cmp_.add_argument("--algorithms", help="comma-separated algorithm types: mpc, washout, package.module:Class "
+    cmp_.add_argument("--algorithms", help="comma-separated algorithm types: mpc, washout, optimal, package.module:Class "
                       "(default mpc,washout)")
     cmp_.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=VALUE[,KEY=VALUE]", help="an extra run with overrides, e.g. 'calm:algorithm.mpc.weights.input_rate=[0.3,0.45,0.05,170,400,5]'")
     cmp_.add_argument("--out", help="output folder (default runs/compare or runs/compare-<lap>, numbered when taken)")
     cmp_.add_argument("--force", action="store_true", help="write into the output folder even if it holds a comparison")
+    cmp_.add_argument("--preview-horizons", metavar="S,S", help="also run the MPC with preview at these horizons [s]")
     cmp_.set_defaults(handler=_cmd_compare)
 
     bench = sub.add_parser("bench", help="measure the speed of the cueing loop and the QP backends")
@@ -232,6 +257,13 @@ def build_parser() -> argparse.ArgumentParser:
     from scenarios.apps.tune.command import add_parser as add_tune
 
     add_tune(sub)
+
+    from scenarios.apps.freqresp import add_arguments as freqresp_arguments
+
+    freq = sub.add_parser("freqresp", help="OMCT-style frequency response of the whole chain (Bode plots, table, JSON)")
+    scenario_args(freq)
+    freqresp_arguments(freq)
+    freq.set_defaults(handler=_cmd_freqresp)
 
     from scenarios.apps.live import add_arguments as live_arguments
     from scenarios.apps.replay_udp import add_arguments as replay_arguments

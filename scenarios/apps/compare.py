@@ -28,7 +28,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from cueing.mpc.config import MpcWeights
+from cueing.mpc.config import MpcConfig, MpcWeights
+from cueing.optimal.config import OptimalConfig
 from cueing.vestibular import CHANNELS
 from platform_model.limits import DOF_NAMES, TABLE_1
 from scenarios.config_io import apply_overrides, load_toml, to_dict
@@ -86,7 +87,12 @@ def _with_algorithm(data: dict[str, Any], kind: str, where: str) -> dict[str, An
     """The scenario with its algorithm switched to ``kind``: its own algorithm when it is of
     that kind, else that kind's defaults planning the same reference point (a fair comparison)."""
     current = scenario_from_dict(data, where).algorithm
-    chosen = current if type(current) is spec_class(kind) else spec_class(kind)(reference_point=current.reference_point)
+    if type(current) is spec_class(kind):
+        chosen = current
+    elif kind == "optimal" and current.kind == "mpc":  # the optimum of the scenario's own MPC (weights, limits)
+        chosen = spec_class(kind)(OptimalConfig(mpc=current.config), reference_point=current.reference_point)
+    else:
+        chosen = spec_class(kind)(reference_point=current.reference_point)
     return {**data, "algorithm": {"type": kind, **to_dict(chosen)}}
 
 
@@ -126,6 +132,7 @@ def compare(
     lap: str | None = None,
     lap_format: str | None = None,
     run: Callable[[Scenario, Path, str], RunResult] | None = None,
+    preview_horizons_s: list[float] | None = None,
 ) -> Comparison:
     """Run the algorithms and variants on one scenario and write the report.
 
@@ -147,6 +154,9 @@ def compare(
         Replay this lap file instead.
     run : callable, optional
         ``run(scenario, out_dir, description) -> RunResult``; :func:`run_scenario` by default.
+    preview_horizons_s : list of float, optional
+        Also run the MPC with preview at these prediction horizons [s] (``mpc-preview-<N>s``),
+        e.g. to see it approach the optimum as the horizon grows.
 
     Returns
     -------
@@ -158,6 +168,12 @@ def compare(
     base = apply_overrides(base, overrides or [])
     runs: dict[str, dict[str, Any]] = {settings_key(kind): _with_algorithm(base, kind, where) for kind in algorithms}
     for spec in variants or (["mpc-less-tilt:" + ",".join(LESS_TILT)] if "mpc" in algorithms else []):
+        name, data = _variant(spec, base, where)
+        runs[name] = data
+    period = base.get("algorithm", {}).get("mpc", {}).get("control_period_s", MpcConfig().control_period_s)
+    for horizon in preview_horizons_s or []:
+        steps = int(round(horizon / period))
+        spec = f"mpc-preview-{horizon:g}s:algorithm.mpc.preview=true,algorithm.mpc.prediction_horizon={steps}"
         name, data = _variant(spec, base, where)
         runs[name] = data
     runner = run or (lambda s, out, description: run_scenario(s, out))

@@ -22,7 +22,9 @@ Definitions:
   :data:`cueing.vestibular.TILT_RATE_THRESHOLD_DEG_S`, a property of the driver, so the same
   for every algorithm);
 - solver: solve time median, p99 and max, and the steps on fallback or hold;
-- the steps in which the plant's own workspace clamp had to change a setpoint.
+- the steps in which the plant's own workspace clamp had to change a setpoint;
+- false cues against the perception thresholds, and the perceived metrics under a second
+  vestibular parameter set: :mod:`scenarios.outputs.false_cues`.
 """
 
 from __future__ import annotations
@@ -120,6 +122,10 @@ class RunMetrics:
     fault: str | None = None
     notes: tuple[str, ...] = ()
     scenario: dict = field(default_factory=dict)
+    false_cues: dict = field(default_factory=dict)
+    """Channel -> :class:`scenarios.outputs.false_cues.ChannelFalseCues`."""
+    perceived_reid_nahon: dict = field(default_factory=dict)
+    """Channel -> :class:`ChannelMetrics` with both sides perceived by :data:`cueing.vestibular.REID_NAHON`."""
 
 
 def _events(mask: np.ndarray, control_period_s: float) -> tuple[int, float]:
@@ -233,6 +239,7 @@ def compute_metrics(
     tilt = np.degrees(np.maximum(np.abs(col("vel_roll")), np.abs(col("vel_pitch"))))
     solve = col("solve_time_s")
     status = col("solver_status")
+    from scenarios.outputs.false_cues import false_cue_metrics, second_model_metrics  # it builds on this module
     return RunMetrics(
         channels=channels,
         dofs=dofs,
@@ -254,6 +261,8 @@ def compute_metrics(
         fault=fault,
         notes=tuple(notes),
         scenario=scenario or {},
+        false_cues=false_cue_metrics(col, control_period_s),
+        perceived_reid_nahon=second_model_metrics(col, control_period_s),
     )
 
 
@@ -289,11 +298,16 @@ def metrics_from_dict(data: dict) -> RunMetrics:
                          d["envelope_interventions"], d["envelope_time_s"])
         for name, d in data["dofs"].items()
     }
-    fields = {f.name for f in dataclasses.fields(RunMetrics)} - {"channels", "dofs", "solver", "notes"}
+    from scenarios.outputs.false_cues import false_cues_from_dict  # it builds on this module
+
+    typed = {"channels", "dofs", "solver", "notes", "false_cues", "perceived_reid_nahon"}
+    fields = {f.name for f in dataclasses.fields(RunMetrics)} - typed
     return RunMetrics(
         channels={name: ChannelMetrics(**c) for name, c in data["channels"].items()},
         dofs=dofs,
         solver=SolverMetrics(**data["solver"]),
         notes=tuple(data.get("notes", ())),
+        false_cues=false_cues_from_dict(data.get("false_cues", {})),
+        perceived_reid_nahon={name: ChannelMetrics(**c) for name, c in data.get("perceived_reid_nahon", {}).items()},
         **{k: v for k, v in data.items() if k in fields},
     )

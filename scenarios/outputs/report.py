@@ -32,6 +32,7 @@ from platform_model.constants import GRAVITY  # noqa: E402
 from platform_model.limits import DOF_NAMES, TABLE_1  # noqa: E402
 from scenarios.outputs.figures import LIMIT_STYLE, channel_figure, tilt_rate_figure, workspace_figure  # noqa: E402
 from scenarios.outputs.metrics import scaling_text  # noqa: E402
+from scenarios.outputs.cue_error import relative_to_optimum  # noqa: E402
 from scenarios.outputs.result import RunResult  # noqa: E402
 from scenarios.outputs.trace import read_column  # noqa: E402
 
@@ -55,7 +56,16 @@ def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float | 
             rows.append((f"{d} peak {quantity} use [%]", [100 * getattr(m.dofs[d], quantity).peak_fraction for m in ms.values()]))
         rows.append((f"{d} violations (plant) [-]", [float(sum(getattr(m.dofs[d], q).violations for q in ("position", "velocity", "acceleration"))) for m in ms.values()]))
         rows.append((f"{d} envelope clamps [-]", [float(m.dofs[d].envelope_interventions) for m in ms.values()]))
+    for c in CHANNELS:
+        for kind in ("wrong_sign", "spurious", "missing"):
+            times = [getattr(m.false_cues[c], kind).time_s for m in ms.values()]
+            rows.append((f"{c} {kind.replace('_', '-')} cue time [s]", times))
+        second = [m.perceived_reid_nahon[c].correlation for m in ms.values()]
+        rows.append((f"{c} correlation, Reid-Nahon model [-]", second))
     rows.append(("peak tilt rate [deg/s]", [m.peak_tilt_rate_deg_s for m in ms.values()]))
+    ratios = relative_to_optimum(results)
+    if ratios is not None:
+        rows.insert(0, ("cue error / optimum's [-]", list(ratios.values())))
     threshold = next(iter(ms.values())).tilt_rate_threshold_deg_s
     rows.append((f"time above the {threshold:g} deg/s tilt-rate threshold [s]",
                  [m.time_above_tilt_threshold_s for m in ms.values()]))

@@ -6,6 +6,7 @@ from cueing.mpc.controller import MpcCueing
 from cueing.washout import ClassicalWashout
 from scenarios.config_io import apply_overrides, from_dict, parse_value, to_dict
 from scenarios.errors import InputError
+from scenarios.algorithms import registered
 from scenarios.scenario import library, load_scenario, scenario_from_dict
 from scenarios.sources.lap import LapFile
 from scenarios.sources.synthetic import Braking
@@ -81,7 +82,7 @@ def test_every_shipped_scenario_round_trips_through_its_summary():
         data = scenario.summary()
         assert data["algorithm"].pop("class").startswith("cueing.")  # what ran, not a key a file gives
         data["algorithm"].pop("backend_used", None)
-        assert data["source"]["type"] and data["algorithm"]["type"] in ("mpc", "washout")
+        assert data["source"]["type"] and data["algorithm"]["type"] in registered()
         assert scenario_from_dict(data, name) == scenario, name
 
 
