@@ -8,9 +8,9 @@ Per lap (one closed-loop run in the MuJoCo plant):
   channels that are not idle in the lap (a channel with nothing to feel, such as f_y in
   straight braking, has no normalised error and is left out);
 - **false cues** [s]: the time the platform's tilt rate is above the rotation threshold
-  (the run metrics' ``time_above_tilt_threshold_s``), plus the time at which a perceived
-  platform cue of one of the three channels is above its threshold with the sign opposite
-  to the target's;
+  (the run metrics' ``time_above_tilt_threshold_s``), plus the wrong-sign time of the three
+  channels (a perceived platform cue above its threshold with the sign opposite to the
+  target's; the run metrics' ``false_cues``, :mod:`scenarios.outputs.false_cues`), summed;
 - **constraints** (counts; feasible when all are 0): workspace violations measured in the
   plant, envelope interventions, steps on HOLD, and an unfinished run (a latched fault).
 
@@ -20,14 +20,11 @@ summed over the laps.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from scenarios.outputs.metrics import RunMetrics
-from scenarios.outputs.trace import read_column
 
 CHANNELS = ("f_x", "f_y", "w_z")
 """The perceived channels the cue error is measured on."""
@@ -41,43 +38,23 @@ CONSTRAINTS = ("violations", "interventions", "hold_steps", "unfinished")
 
 @dataclass(frozen=True)
 class ObjectiveConfig:
-    """Weights and thresholds of the objectives (the ``[objectives]`` table of a space file).
+    """Weights of the objectives (the ``[objectives]`` table of a space file).
 
-    The thresholds are those of Reid & Nahon (UTIAS Report 296, 1985); TO BE REPOINTED to
-    ``cueing/thresholds.py`` (issue 15) when it is on main.
+    The perception thresholds are the project's one set (:data:`cueing.thresholds.DEFAULT_THRESHOLDS`,
+    through the run metrics' false cues).
 
     Parameters
     ----------
     channel_weights : tuple of 3 float
         Weights of the normalised f_x, f_y and w_z errors in the cue error [-].
-    force_threshold_m_s2 : float
-        Perception threshold of a horizontal specific force cue [m/s^2].
-    yaw_rate_threshold_deg_s : float
-        Perception threshold of a yaw-rate cue [deg/s].
     """
 
     channel_weights: tuple[float, ...] = (1.0, 1.0, 1.0)
-    force_threshold_m_s2: float = 0.17
-    yaw_rate_threshold_deg_s: float = 2.6
 
     def __post_init__(self) -> None:
-        if (
-            len(self.channel_weights) != len(CHANNELS)
-            or not all(w >= 0 for w in self.channel_weights)
-            or not any(self.channel_weights)
-        ):
-            raise ValueError(
-                f"channel_weights needs {len(CHANNELS)} weights >= 0, not all 0, got {self.channel_weights!r}"
-            )
-        if not (self.force_threshold_m_s2 > 0 and self.yaw_rate_threshold_deg_s > 0):
-            raise ValueError("the perception thresholds must be > 0")
-
-    @property
-    def thresholds(self) -> np.ndarray:
-        """Thresholds of f_x, f_y [m/s^2] and w_z [rad/s]."""
-        return np.array(
-            [self.force_threshold_m_s2, self.force_threshold_m_s2, math.radians(self.yaw_rate_threshold_deg_s)]
-        )
+        weights = self.channel_weights
+        if len(weights) != len(CHANNELS) or not all(w >= 0 for w in weights) or not any(weights):
+            raise ValueError(f"channel_weights needs {len(CHANNELS)} weights >= 0, not all 0, got {weights!r}")
 
 
 @dataclass(frozen=True)
@@ -93,7 +70,8 @@ class LapScore:
     tilt_over_s : float
         Time the tilt rate was above the rotation threshold [s].
     wrong_sign_s : float
-        Time a perceived platform cue above threshold had the target's opposite sign [s].
+        Time a perceived platform cue above threshold had the target's opposite sign, summed
+        over f_x, f_y and w_z [s].
     violations, interventions, hold_steps : int
         Plant violation events, envelope intervention events, steps on HOLD.
     finished : bool
@@ -118,23 +96,19 @@ class LapScore:
         return self.tilt_over_s + self.wrong_sign_s
 
 
-def score_lap(trace: str | Path, metrics: RunMetrics, config: ObjectiveConfig, period_s: float) -> LapScore:
-    """Score one run from its trace (six columns read) and its metrics."""
-    errors, wrong, weight, weighted = {}, None, 0.0, 0.0
-    for c, threshold, w in zip(CHANNELS, config.thresholds, config.channel_weights):
-        target, platform = read_column(trace, f"target_perceived_{c}"), read_column(trace, f"platform_perceived_{c}")
-        opposite = (np.abs(platform) > threshold) & (platform * target < 0)
-        wrong = opposite if wrong is None else wrong | opposite
+def score_lap(metrics: RunMetrics, config: ObjectiveConfig) -> LapScore:
+    """Score one run from its metrics."""
+    errors, weight, weighted = {}, 0.0, 0.0
+    for c, w in zip(CHANNELS, config.channel_weights):
         error = metrics.channels[c].normalised_error
         if error is not None:
             errors[c] = error
             weight, weighted = weight + w, weighted + w * error
-    cue = weighted / weight if weight > 0 else 0.0
     return LapScore(
-        cue_error=cue,
+        cue_error=weighted / weight if weight > 0 else 0.0,
         channel_errors=errors,
         tilt_over_s=metrics.time_above_tilt_threshold_s,
-        wrong_sign_s=float(np.count_nonzero(wrong) * period_s),
+        wrong_sign_s=sum(metrics.false_cues[c].wrong_sign.time_s for c in CHANNELS),
         violations=metrics.total_violations,
         interventions=sum(d.envelope_interventions for d in metrics.dofs.values()),
         hold_steps=metrics.solver.hold_steps,

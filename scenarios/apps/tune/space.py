@@ -92,7 +92,7 @@ class SearchSpace:
     parameters : tuple of Parameter
         The searched entries (distinct paths).
     objectives : ObjectiveConfig
-        Channel weights and perception thresholds of the objectives.
+        Channel weights of the objectives.
     source : str
         The file the space came from (for messages and the report).
     """

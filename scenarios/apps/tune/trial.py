@@ -60,5 +60,5 @@ def evaluate(task: TrialTask) -> TrialOutcome:
         scenario = replace(apply(data, task.overrides[name], name), output=OutputSettings(record=False))
         with tempfile.TemporaryDirectory(prefix="cuebench-trial-", dir=_SCRATCH) as tmp:
             result = run_scenario(scenario, tmp)
-            laps[name] = score_lap(result.trace_path, result.metrics, task.objectives, scenario.plant.control_period_s)
+            laps[name] = score_lap(result.metrics, task.objectives)
     return TrialOutcome(laps, time.perf_counter() - start, _peak_rss_mb(), f"{socket.gethostname()}:{os.getpid()}")

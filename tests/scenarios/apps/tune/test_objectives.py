@@ -14,22 +14,23 @@ def braking(tmp_path_factory):
 
 
 def test_a_lap_is_scored_on_the_channels_it_asks_for(braking):
-    score = score_lap(braking.trace_path, braking.metrics, ObjectiveConfig(), 0.01)
+    score = score_lap(braking.metrics, ObjectiveConfig())
     assert set(score.channel_errors) == {"f_x"}  # straight braking: nothing to feel in f_y or w_z
-    assert 0.0 < score.cue_error == score.channel_errors["f_x"] < 1.0
+    assert 0.0 < score.cue_error == score.channel_errors["f_x"] == braking.metrics.channels["f_x"].normalised_error < 1
     assert score.finished and score.violations == score.interventions == score.hold_steps == 0
     assert score.tilt_over_s == braking.metrics.time_above_tilt_threshold_s
+    assert score.wrong_sign_s == sum(braking.metrics.false_cues[c].wrong_sign.time_s for c in ("f_x", "f_y", "w_z"))
 
 
-def test_a_lower_threshold_counts_at_least_as_many_wrong_sign_cues(braking):
-    strict = score_lap(braking.trace_path, braking.metrics, ObjectiveConfig(force_threshold_m_s2=0.01), 0.01)
-    loose = score_lap(braking.trace_path, braking.metrics, ObjectiveConfig(force_threshold_m_s2=1.0), 0.01)
-    assert strict.wrong_sign_s >= loose.wrong_sign_s
-    assert loose.wrong_sign_s == 0.0
+def test_the_channel_weights_weigh_the_channels_that_count(tmp_path):
+    scenario = replace(load_scenario("slalom", ["duration_s=3"]), output=OutputSettings(record=False))
+    metrics = run_scenario(scenario, tmp_path).metrics
+    only_w_z = score_lap(metrics, ObjectiveConfig(channel_weights=(0.0, 0.0, 1.0)))
+    assert only_w_z.cue_error == pytest.approx(metrics.channels["w_z"].normalised_error)
 
 
 def test_bad_objective_settings_are_refused():
     with pytest.raises(ValueError, match="channel_weights"):
         ObjectiveConfig(channel_weights=(0.0, 0.0, 0.0))
-    with pytest.raises(ValueError, match="thresholds"):
-        ObjectiveConfig(force_threshold_m_s2=0.0)
+    with pytest.raises(ValueError, match="channel_weights"):
+        ObjectiveConfig(channel_weights=(1.0, 1.0))
