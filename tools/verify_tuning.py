@@ -35,9 +35,7 @@ def verify(study_dir: str, trial: int, names: list[str], jobs: int = 2) -> list[
     study = optuna.load_study(study_name=STUDY_NAME, storage=f"sqlite:///{Path(study_dir).resolve() / 'study.db'}")
     setup = study.user_attrs["setup"]
     space = SearchSpace(tuple(Parameter(**p) for p in setup["space"]["parameters"]))
-    objectives = ObjectiveConfig(
-        **{k: tuple(v) if isinstance(v, list) else v for k, v in setup["space"]["objectives"].items()}
-    )
+    objectives = ObjectiveConfig(tuple(setup["space"]["objectives"]["channel_weights"]))
     params = study.trials[trial].params
     tasks = []
     for name in names:
