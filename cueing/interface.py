@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -31,8 +31,7 @@ class StepStatus(enum.IntEnum):
     """The solver kept failing beyond the previous plan; the pose is held."""
 
 
-@dataclass(frozen=True)
-class CueReference:
+class CueReference(NamedTuple):
     """What the driver should feel, at one control step.
 
     Parameters
@@ -53,8 +52,7 @@ class CueReference:
     preview_perceived: np.ndarray | None = None
 
 
-@dataclass(frozen=True)
-class PlatformFeedback:
+class PlatformFeedback(NamedTuple):
     """Measured platform state given to the algorithm.
 
     Parameters
@@ -69,8 +67,7 @@ class PlatformFeedback:
     pose_rate: np.ndarray
 
 
-@dataclass(frozen=True)
-class CueCommand:
+class CueCommand(NamedTuple):
     """The algorithm's output for one control period.
 
     Parameters

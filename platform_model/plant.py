@@ -17,7 +17,7 @@ so it reads ``f_z = +9.81`` at rest.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -30,8 +30,7 @@ from platform_model.rig import ACTUATORS, DOF_JOINTS, JACKS, MOVING_BODIES, SENS
 from platform_model.workspace import ClampReport, WorkspaceClamp
 
 
-@dataclass(frozen=True)
-class PlantState:
+class PlantState(NamedTuple):
     """Measured state of the platform at the end of a control period.
 
     Parameters
@@ -112,7 +111,9 @@ class PlatformPlant:
     actuator targets at every physics step: a cubic Hermite curve when the pose rate at
     the end of the period is given (velocity continuous across periods), else a straight
     line. With ``PlantConfig.feedforward`` the targets also carry the drives'
-    inverse-dynamics feedforward. The transport delay is MuJoCo's own actuator delay.
+    inverse-dynamics feedforward. The transport delay is MuJoCo's own actuator delay; when it
+    is at least one control period, a period's physics is one ``mj_step(nstep=substeps)``
+    and its targets are written into the delay lines afterwards (they are first read later).
     """
 
     def __init__(self, config: PlantConfig = PlantConfig(), limits: WorkspaceLimits = TABLE_1) -> None:
@@ -143,20 +144,46 @@ class PlatformPlant:
         self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
         self._leg_sites = np.array([[model.site(f"{j}_base").id, model.site(f"{j}_top").id] for j in JACKS])
         self._substeps = config.substeps
-        self._basis, slope, curvature = _hermite_basis(self._substeps)
-        self._slope = slope / config.control_period_s
-        self._curvature = curvature / config.control_period_s**2
+        # the Hermite curve's value, velocity and acceleration at the substeps from one product
+        # with the knots (q0, v0, q1, v1): the period is folded into the basis
+        value, slope, curvature = _hermite_basis(self._substeps)
+        period = config.control_period_s
+        self._curve = np.vstack([value, slope / period, curvature / period**2]) * np.array([1.0, period, 1.0, period])
         self._kp = model.actuator_gainprm[self._actuators, 0].copy()
         self._kv = -model.actuator_biasprm[self._actuators, 2]
         self._mass = np.zeros((model.nv, model.nv))
         self._joint_order = np.argsort(self._qpos)  # qpos = pose[_joint_order]
         self._compliance = 1.0 / self._kp
+        self._damping = self._kv * self._compliance  # kv / kp [s]
         self._reference_data = mujoco.MjData(model)  # the rig at the setpoint (feedforward)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
         self._knots = np.zeros((4, len(ACTUATORS)))
+        self._curve_points = np.zeros((3 * self._substeps, len(ACTUATORS)))
         self._sensor_flag = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self._last_target = np.zeros(len(ACTUATORS))
         self._last_rate = np.zeros(len(ACTUATORS))
+        self._late_write = self._history_layout(config)
+
+    def _history_layout(self, config: PlantConfig) -> tuple[int, np.ndarray] | None:
+        """Where the servo targets of a period sit in MuJoCo's delay lines, when they can be
+        written there after the period's physics instead of into ``ctrl`` before each substep.
+
+        That is exact when the transport delay is at least one control period: a sample pushed
+        in a period is then first read in a later one (the reads lag by ``delay_steps - 0.5``
+        physics steps). MuJoCo keeps each actuator's line as ``[user, cursor, times (nsample),
+        values (nsample)]`` in ``data.history``, the cursor on the newest sample. Returns the
+        first actuator's cursor address and, for each cursor value, the addresses of the
+        period's samples, (nsample, actuators, substeps); or None (the targets then go into
+        ``ctrl`` substep by substep).
+        """
+        model = self.model
+        samples = model.actuator_history[self._actuators, 0]
+        addresses = model.actuator_historyadr[self._actuators]
+        if config.delay_steps < self._substeps or (addresses < 0).any() or len(set(samples.tolist())) != 1:
+            return None
+        n = int(samples[0])
+        ring = np.arange(n)[:, None, None] + np.arange(1 - self._substeps, 1)  # cursor, then substeps
+        return int(addresses[0]) + 1, (addresses + 2 + n)[:, None] + ring % n
 
     @property
     def substeps(self) -> int:
@@ -214,18 +241,27 @@ class PlatformPlant:
                 pose_rate = np.where(report.position_clamped, 0.0, pose_rate)
             rate = jacobian @ pose_rate
             start_rate = self._last_rate
-        knots = self._knots
-        knots[0], knots[1], knots[2], knots[3] = self._last_target, period * start_rate, target, period * rate
-        np.matmul(self._basis, knots, out=self._targets)
+        knots, n = self._knots, self._substeps
+        knots[0], knots[1], knots[2], knots[3] = self._last_target, start_rate, target, rate
+        points = np.matmul(self._curve, knots, out=self._curve_points)  # value, velocity, acceleration
+        targets = self._targets
         if self.config.feedforward:
-            self._targets += self._feedforward(report.applied, rate, jacobian, self._slope @ knots, self._curvature @ knots)
-        np.minimum(np.maximum(self._targets, self._ctrl_low, out=self._targets), self._ctrl_high, out=self._targets)
+            offsets = self._feedforward(report.applied, rate, jacobian, points[n : 2 * n], points[2 * n :])
+            np.add(points[:n], offsets, out=targets)
+        else:
+            targets[:] = points[:n]
+        np.minimum(np.maximum(targets, self._ctrl_low, out=targets), self._ctrl_high, out=targets)
         self._last_target = target
         self._last_rate = rate
         return report
 
     def _feedforward(
-        self, pose: np.ndarray, actuator_rate: np.ndarray, jacobian: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+        self,
+        pose: np.ndarray,
+        actuator_rate: np.ndarray,
+        jacobian: np.ndarray,
+        velocity: np.ndarray,
+        acceleration: np.ndarray,
     ) -> np.ndarray:
         """Target offsets of the inverse-dynamics feedforward (:class:`PlantConfig`).
 
@@ -252,7 +288,7 @@ class PlatformPlant:
             Coriolis and centrifugal forces of the DOF joints (gravity is compensated on the
             moving bodies).
         """
-        # f_a = J^-T (M J^-1 a + c), in the joints' order (the rows of J^-1 permuted)
+        # f_a = J^-T (M J^-1 a + c) = M_a a + c_a, in the joints' order (the rows of J^-1 permuted)
         model, ref, order = self.model, self._reference_data, self._joint_order
         inverse = self.kinematics.inverse_jacobian(jacobian)[order]
         ref.qpos[:] = pose[order]  # the DOF joints are the pose coordinates
@@ -260,10 +296,14 @@ class PlatformPlant:
         mujoco.mj_fwdPosition(model, ref)
         mujoco.mj_fwdVelocity(model, ref)
         mujoco.mj_fullM(model, ref, self._mass)
-        wrench = self._mass @ (inverse @ acceleration.T)
-        wrench += (ref.qfrc_bias - ref.qfrc_gravcomp)[:, None]
-        force = inverse.T @ wrench
-        return (velocity * self._kv + force.T) * self._compliance
+        transpose = inverse.T
+        mass = transpose @ (self._mass @ inverse)  # M_a, symmetric
+        bias = transpose @ (ref.qfrc_bias - ref.qfrc_gravcomp)  # c_a
+        force = acceleration @ mass  # one row per substep (M_a a)^T
+        force += bias
+        force *= self._compliance
+        force += velocity * self._damping
+        return force
 
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""
@@ -271,10 +311,24 @@ class PlatformPlant:
         # sensors are read once per period: skip them in the substeps, compute them at the end
         flags = options.disableflags
         options.disableflags = flags | self._sensor_flag
+        # The first substep starts from the state the last mj_forward (end of the last period, or
+        # reset) evaluated: its position and velocity stages stand, mj_step2 does the rest
+        # (actuation, acceleration, integration) - the same arithmetic as mj_step, bit for bit.
         try:
-            for target in self._targets:
-                ctrl[:] = target  # actuator order = ACTUATORS (checked at construction)
-                mujoco.mj_step(model, data)
+            if self._late_write is None:
+                ctrl[:] = self._targets[0]  # actuator order = ACTUATORS (checked at construction)
+                mujoco.mj_step2(model, data)
+                for target in self._targets[1:]:
+                    ctrl[:] = target
+                    mujoco.mj_step(model, data)
+            else:  # the period's targets are read only after it: write them into the delay lines after
+                cursor, addresses = self._late_write
+                mujoco.mj_step2(model, data)
+                if self._substeps > 1:
+                    mujoco.mj_step(model, data, nstep=self._substeps - 1)
+                history = data.history
+                history[addresses[int(history[cursor])]] = self._targets.T
+                ctrl[:] = self._targets[-1]
         finally:
             options.disableflags = flags
         self._targets[:] = self._last_target  # hold if no new command arrives
@@ -287,16 +341,16 @@ class PlatformPlant:
         data = self.data
         eye = data.sensordata[self._sensor_span].copy()
         n = len(ACTUATORS)
-        return PlantState(
-            time_s=float(data.time),
-            pose=data.qpos[self._qpos],
-            pose_rate=data.qvel[self._dof],
-            acceleration=data.qacc[self._dof],
-            actuator_position=data.actuator_length[:n].copy(),
-            actuator_force=data.actuator_force[:n].copy(),
-            eye_specific_force=eye[0:3],
-            eye_angular_velocity=eye[3:6],
-            eye_orientation=eye[6:10],
+        return PlantState(  # positional, in the field order: time, pose, rate, acceleration, actuators, eye
+            float(data.time),
+            data.qpos[self._qpos],
+            data.qvel[self._dof],
+            data.qacc[self._dof],
+            data.actuator_length[:n].copy(),
+            data.actuator_force[:n].copy(),
+            eye[0:3],
+            eye[3:6],
+            eye[6:10],
         )
 
     def body_frames(self) -> tuple[np.ndarray, np.ndarray]:

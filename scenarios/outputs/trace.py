@@ -170,7 +170,10 @@ class TraceWriter:
         self._finish_rows = chunk_rows if finish_rows is None else max(1, min(finish_rows, chunk_rows))
         self._finished = 0
         self._schema = pa.schema([pa.field(c.name, pa.float64(), metadata={"unit": c.unit}) for c in COLUMNS], metadata=metadata)
-        self._writer = pq.ParquetWriter(self.path, self._schema)
+        # dictionary encoding only where values repeat (the unitless counts and flags): on the
+        # measured signals it found nothing to share and cost 60 % of the write
+        discrete = [c.name for c in COLUMNS if c.unit == "-"]
+        self._writer = pq.ParquetWriter(self.path, self._schema, use_dictionary=discrete)
         self._chunk = np.empty((chunk_rows, len(COLUMNS)))
         self._filled = 0
         self.rows_written = 0
