@@ -121,7 +121,7 @@ class CueingAlgorithm(Protocol):
     """
 
     @classmethod
-    def from_config(cls, config: Any, context: AlgorithmContext) -> "CueingAlgorithm":
+    def from_config(cls, config: Any, context: AlgorithmContext) -> CueingAlgorithm:
         """Build the algorithm from its settings and the platform it runs on."""
         ...
 

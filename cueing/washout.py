@@ -100,7 +100,9 @@ class TiltChannel:
     catch_up_s: float = 0.1
 
     def __post_init__(self) -> None:
-        require_positive(self, "natural_frequency_rad_s", "damping", "rate_limit_deg_s", "angle_limit_deg", "catch_up_s")
+        require_positive(
+            self, "natural_frequency_rad_s", "damping", "rate_limit_deg_s", "angle_limit_deg", "catch_up_s"
+        )
 
     def lowpass_tf(self) -> ct.TransferFunction:
         """Specific force -> low-passed specific force."""
@@ -209,7 +211,7 @@ class ClassicalWashout:
     """The settings table ``[algorithm.washout]`` of a scenario."""
 
     @classmethod
-    def from_config(cls, config: WashoutConfig, context: AlgorithmContext) -> "ClassicalWashout":
+    def from_config(cls, config: WashoutConfig, context: AlgorithmContext) -> ClassicalWashout:
         """The filters at the testbench's period (the workspace is the envelope's concern, not the washout's)."""
         return cls(config, context.control_period_s)
 

@@ -51,7 +51,7 @@ class FirstOrderWashout:
         self.reset(PlatformFeedback(np.zeros(6), np.zeros(6)))
 
     @classmethod
-    def from_config(cls, config: FirstOrderConfig, context: AlgorithmContext) -> "FirstOrderWashout":
+    def from_config(cls, config: FirstOrderConfig, context: AlgorithmContext) -> FirstOrderWashout:
         return cls(config, context.control_period_s)
 
     def reset(self, feedback: PlatformFeedback) -> None:

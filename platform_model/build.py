@@ -211,7 +211,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     spec, design = build_spec()
     print(f"jack half-stroke: {design.half_stroke_m:.3f} m")
-    for name, force in zip(ACTUATORS, design.force_range):
+    for name, force in zip(ACTUATORS, design.force_range, strict=True):
         print(f"{name:26s} force range +/- {force:9.1f} {'N m' if name == 'yaw_actuator' else 'N'}")
     if args.export:
         spec.compile()

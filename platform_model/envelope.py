@@ -18,8 +18,9 @@ Per DOF and control period:
 2. otherwise the envelope **intervenes** and moves its own setpoint as a double integrator
    with one constant acceleration per period (so pose and rate are consistent and the
    Hermite curve is that parabola exactly): the end velocity aims at the request, moving
-   with the request's own rate (limited to ``v_max``) plus ``K e`` for the gap ``e`` (``K`` = :data:`_APPROACH_GAIN`), but no faster than
-   what still stops on the request (braking at ``b = 0.85 a_max``); then
+   with the request's own rate (limited to ``v_max``) plus ``K e`` for the gap ``e``
+   (``K`` = :data:`_APPROACH_GAIN`), but no faster than what still stops on the request
+   (braking at ``b = 0.85 a_max``); then
    ``|v_new - v| <= a_max T`` and ``|v_new| <= v_max``;
 3. **range braking** (both branches): toward each end of the range the end velocity stays
    small enough to stop inside it, ``v^2 / (2 b) + b T^2 / 8 <= room``, the room counted

@@ -47,7 +47,7 @@ class RigGeometry:
     eye: np.ndarray
 
     @classmethod
-    def from_model(cls, model: mujoco.MjModel) -> "RigGeometry":
+    def from_model(cls, model: mujoco.MjModel) -> RigGeometry:
         """Read the anchor geometry from a compiled rig model at its ``home`` keyframe."""
         data = mujoco.MjData(model)
         mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
@@ -97,12 +97,12 @@ class RigKinematics:
         # arithmetic is several times faster than numpy's per-call overhead.
         self._legs_data = [
             (tuple(map(float, anchor)), tuple(map(float, offset)))
-            for anchor, offset in zip(geometry.top_anchors, offsets)
+            for anchor, offset in zip(geometry.top_anchors, offsets, strict=True)
         ]
         self._neutral = tuple(float(v) for v in self.neutral_lengths)
 
     @classmethod
-    def from_model(cls, model: mujoco.MjModel) -> "RigKinematics":
+    def from_model(cls, model: mujoco.MjModel) -> RigKinematics:
         """Kinematics of a compiled rig model (geometry read at its ``home`` keyframe)."""
         return cls(RigGeometry.from_model(model))
 

@@ -99,7 +99,7 @@ class WorkspaceLimits:
         """Acceleration limit per DOF, shape (6,) [m/s^2 or rad/s^2]."""
         return np.array([self.dof(n).acceleration for n in DOF_NAMES])
 
-    def scaled(self, factor: float) -> "WorkspaceLimits":
+    def scaled(self, factor: float) -> WorkspaceLimits:
         """Return a copy with every limit multiplied by ``factor`` (0 < factor <= 1).
 
         Used to give a controller a margin inside the true workspace.
@@ -224,7 +224,7 @@ class ReferenceWorkspace:
     @classmethod
     def linearised(
         cls, limits: WorkspaceLimits, dof_map: np.ndarray | None = None, dof_rows: CoupledLimit | None = None
-    ) -> "ReferenceWorkspace":
+    ) -> ReferenceWorkspace:
         """Table 1 (and extra DOF rows) seen from a reference point, to first order.
 
         Parameters

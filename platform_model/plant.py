@@ -90,7 +90,9 @@ def _hermite_basis(substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         ],
         axis=1,
     )
-    slope = np.stack([6 * tau**2 - 6 * tau, 3 * tau**2 - 4 * tau + 1, 6 * tau - 6 * tau**2, 3 * tau**2 - 2 * tau], axis=1)
+    slope = np.stack(
+        [6 * tau**2 - 6 * tau, 3 * tau**2 - 4 * tau + 1, 6 * tau - 6 * tau**2, 3 * tau**2 - 2 * tau], axis=1
+    )
     curvature = np.stack([12 * tau - 6, 6 * tau - 4, 6 - 12 * tau, 6 * tau - 2], axis=1)
     return value, slope, curvature
 
@@ -218,14 +220,21 @@ class PlatformPlant:
         knots[0], knots[1], knots[2], knots[3] = self._last_target, period * start_rate, target, period * rate
         np.matmul(self._basis, knots, out=self._targets)
         if self.config.feedforward:
-            self._targets += self._feedforward(report.applied, rate, jacobian, self._slope @ knots, self._curvature @ knots)
+            self._targets += self._feedforward(
+                report.applied, rate, jacobian, self._slope @ knots, self._curvature @ knots
+            )
         np.minimum(np.maximum(self._targets, self._ctrl_low, out=self._targets), self._ctrl_high, out=self._targets)
         self._last_target = target
         self._last_rate = rate
         return report
 
     def _feedforward(
-        self, pose: np.ndarray, actuator_rate: np.ndarray, jacobian: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+        self,
+        pose: np.ndarray,
+        actuator_rate: np.ndarray,
+        jacobian: np.ndarray,
+        velocity: np.ndarray,
+        acceleration: np.ndarray,
     ) -> np.ndarray:
         """Target offsets of the inverse-dynamics feedforward (:class:`PlantConfig`).
 

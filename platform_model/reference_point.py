@@ -27,7 +27,9 @@ def angular_velocity(angles: np.ndarray, euler_rates: np.ndarray) -> np.ndarray:
     return np.array(_angular_velocity(angles[1], angles[2], euler_rates[0], euler_rates[1], euler_rates[2]))
 
 
-def _angular_velocity(pitch: float, yaw: float, d_roll: float, d_pitch: float, d_yaw: float) -> tuple[float, float, float]:
+def _angular_velocity(
+    pitch: float, yaw: float, d_roll: float, d_pitch: float, d_yaw: float
+) -> tuple[float, float, float]:
     cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
     return d_roll * cy * cp - d_pitch * sy, d_roll * sy * cp + d_pitch * cy, d_yaw - d_roll * sp
 
@@ -57,7 +59,14 @@ class ReferencePoint:
         roll, pitch, yaw = float(pose[3]), float(pose[4]), float(pose[5])
         if not math.isfinite(roll + pitch + yaw):
             return np.full(6, np.nan), np.full(6, np.nan)
-        cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+        cr, sr, cp, sp, cy, sy = (
+            math.cos(roll),
+            math.sin(roll),
+            math.cos(pitch),
+            math.sin(pitch),
+            math.cos(yaw),
+            math.sin(yaw),
+        )
         rx, ry, rz = self._r
         # lever = R r with R = Rz(yaw) Ry(pitch) Rx(roll)
         lx = cy * cp * rx + (cy * sp * sr - sy * cr) * ry + (cy * sp * cr + sy * sr) * rz

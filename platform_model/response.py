@@ -148,7 +148,10 @@ def bandwidth_hz(
     threshold = 1.0 / math.sqrt(2.0)
 
     def passes(f: float) -> bool:
-        return sine_response(plant, dof, f, safe_amplitude(plant, dof, f, 0.1), cycles=8, settle_cycles=4).gain >= threshold
+        return (
+            sine_response(plant, dof, f, safe_amplitude(plant, dof, f, 0.1), cycles=8, settle_cycles=4).gain
+            >= threshold
+        )
 
     if passes(high_hz):
         return high_hz

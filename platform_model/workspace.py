@@ -17,7 +17,6 @@ from platform_model.kinematics import RigKinematics
 from platform_model.limits import DOF_NAMES, WorkspaceLimits
 
 
-
 @dataclass(frozen=True)
 class ClampReport:
     """What the workspace clamp did to one pose setpoint.
@@ -96,11 +95,11 @@ class WorkspaceClamp:
         """
         if not math.isfinite(sum(pose)):
             return False
-        for v, b in zip(pose, self._bounds):
+        for v, b in zip(pose, self._bounds, strict=True):
             if not -b <= v <= b:
                 return False
         s, neutral = self._half_stroke, self._kinematics.neutral_lengths
-        return all(-s <= length - l0 <= s for length, l0 in zip(jack_lengths, neutral))
+        return all(-s <= length - l0 <= s for length, l0 in zip(jack_lengths, neutral, strict=True))
 
     def within_strokes(self, pose: np.ndarray) -> bool:
         """True when every jack extension for ``pose`` is inside its stroke."""
@@ -138,8 +137,8 @@ class WorkspaceClamp:
         if values is None or not all(math.isfinite(v) for v in values):
             raise ValueError(f"pose setpoint must be a finite 6-vector, got {requested!r}")
         # scalar arithmetic: this runs every control period on a 6-vector
-        applied = [v if -b <= v <= b else (b if v > b else -b) for v, b in zip(values, self._bounds)]
-        position_clamped = np.array([a != v for a, v in zip(applied, values)])
+        applied = [v if -b <= v <= b else (b if v > b else -b) for v, b in zip(values, self._bounds, strict=True)]
+        position_clamped = np.array([a != v for a, v in zip(applied, values, strict=True)])
         z, roll, pitch = applied[2], applied[3], applied[4]
         stroke_clamped = not self._fits(z, roll, pitch)
         if stroke_clamped:

@@ -137,7 +137,7 @@ class AlgorithmSpec:
     reference_point: Literal["eye", "pivot"]
 
     @staticmethod
-    def of(kind: str, config: Any = None, reference_point: Literal["eye", "pivot"] = "eye") -> "AlgorithmSpec":
+    def of(kind: str, config: Any = None, reference_point: Literal["eye", "pivot"] = "eye") -> AlgorithmSpec:
         """The spec of algorithm ``kind`` with ``config`` (default: its ``Config()``, or ``{}``)."""
         settings = {} if config is None else {settings_key(kind): config}
         return spec_class(kind)(**settings, reference_point=reference_point)

@@ -32,7 +32,13 @@ class InputError(CuebenchError, ConfigError):
     """
 
     def __init__(
-        self, problem: str, *, source: str | None = None, column: str | None = None, row: int | None = None, fix: str | None = None
+        self,
+        problem: str,
+        *,
+        source: str | None = None,
+        column: str | None = None,
+        row: int | None = None,
+        fix: str | None = None,
     ) -> None:
         self.problem = problem
         self.source = source
@@ -44,7 +50,15 @@ class InputError(CuebenchError, ConfigError):
     @property
     def message(self) -> str:
         """The full message: where, what, and the fix."""
-        where = [part for part in (self.source, f"column '{self.column}'" if self.column else None, f"line {self.row}" if self.row else None) if part]
+        where = [
+            part
+            for part in (
+                self.source,
+                f"column '{self.column}'" if self.column else None,
+                f"line {self.row}" if self.row else None,
+            )
+            if part
+        ]
         text = (", ".join(where) + ": " if where else "") + self.problem
         if self.fix:
             text += f"\n  fix: {self.fix}"

@@ -118,14 +118,14 @@ class TargetMotion:
         control_period_s: float,
         scaling: CueScaling,
         vestibular: VestibularParameters = VestibularParameters(),
-    ) -> "TargetMotion":
+    ) -> TargetMotion:
         """Resample the motion to the control period, scale it and perceive it."""
         grid = motion.resampled(control_period_s)
         vehicle = grid.stimulus
         target = scaling.apply(vehicle)
         return cls(grid.time_s, vehicle, target, perceive(target, control_period_s, vestibular))
 
-    def for_steps(self, steps: int, control_period_s: float) -> "TargetMotion":
+    def for_steps(self, steps: int, control_period_s: float) -> TargetMotion:
         """This motion cut to ``steps`` control steps, or padded with rest to that many when
         the source is shorter (the perceived target then holds its last value, and
         :meth:`ended` reports the stop from the first padded step on)."""

@@ -63,8 +63,17 @@ class FaultySolver:
         if self.fail(self.calls):
             return QPSolution(nan, self.failure, 0, elapsed, solution.row_multipliers, solution.bound_multipliers)
         if self.lie(self.calls):
-            return QPSolution(nan, QPStatus.SOLVED, solution.iterations, elapsed, solution.row_multipliers, solution.bound_multipliers)
-        return QPSolution(solution.x, solution.status, solution.iterations, elapsed, solution.row_multipliers, solution.bound_multipliers)
+            return QPSolution(
+                nan, QPStatus.SOLVED, solution.iterations, elapsed, solution.row_multipliers, solution.bound_multipliers
+            )
+        return QPSolution(
+            solution.x,
+            solution.status,
+            solution.iterations,
+            elapsed,
+            solution.row_multipliers,
+            solution.bound_multipliers,
+        )
 
 
 @pytest.fixture

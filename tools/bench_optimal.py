@@ -117,9 +117,9 @@ def objectives(out_dir: Path, horizons_s: tuple[float, ...] = (1.0, 2.0, 5.0)) -
 
     from cueing.optimal.evaluate import InputRecorder, run_objective
     from cueing.vestibular import CHANNELS
+    from scenarios.algorithms import AlgorithmSpec
     from scenarios.apps.run import run_scenario
     from scenarios.outputs.trace import read_column
-    from scenarios.algorithms import AlgorithmSpec
 
     scenario = _scenario("default", None, 0.0)
     optimum = build_loop(scenario).algorithm

@@ -44,12 +44,24 @@ def main(argv: list[str] | None = None) -> None:
         plant.step()
     loop = time.perf_counter() - start
 
-    print(f"machine: {platform.processor() or platform.machine()}, {platform.python_implementation()} {platform.python_version()}, mujoco {mujoco.__version__}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {platform.python_implementation()} "
+        f"{platform.python_version()}, mujoco {mujoco.__version__}"
+    )
     print(f"{'what':44s} {'per second':>14s} {'us each':>10s} {'x real time':>12s}")
     steps = periods * plant.substeps
-    print(f"{'mj_step (nstep, raw physics)':44s} {steps / raw:14,.0f} {raw / steps * 1e6:10.2f} {args.seconds / raw:12.1f}")
-    print(f"{'physics steps inside command()+step()':44s} {steps / loop:14,.0f} {loop / steps * 1e6:10.2f} {args.seconds / loop:12.1f}")
-    print(f"{'control periods (command + 10 x 1 ms + read)':44s} {periods / loop:14,.0f} {loop / periods * 1e6:10.2f} {args.seconds / loop:12.1f}")
+    print(
+        f"{'mj_step (nstep, raw physics)':44s} {steps / raw:14,.0f} {raw / steps * 1e6:10.2f} "
+        f"{args.seconds / raw:12.1f}"
+    )
+    print(
+        f"{'physics steps inside command()+step()':44s} {steps / loop:14,.0f} {loop / steps * 1e6:10.2f} "
+        f"{args.seconds / loop:12.1f}"
+    )
+    print(
+        f"{'control periods (command + 10 x 1 ms + read)':44s} {periods / loop:14,.0f} "
+        f"{loop / periods * 1e6:10.2f} {args.seconds / loop:12.1f}"
+    )
 
 
 if __name__ == "__main__":

@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-
 from scipy import optimize
 
 from cueing.interface import CueReference, PlatformFeedback, StepStatus
@@ -37,9 +36,9 @@ from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import DaqpActiveSet
 from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES
 from cueing.vestibular import REST_STIMULUS
+from platform_model.envelope import EnvelopeConfig
 from platform_model.plant import PlantConfig, PlatformPlant
 from platform_model.reference_point import ReferencePoint
-from platform_model.envelope import EnvelopeConfig
 
 TOLERANCE = 1e-6
 """Excess (a fraction of the limit) below which a limit counts as kept."""

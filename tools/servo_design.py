@@ -121,7 +121,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--zeta", type=float, default=0.7, help="damping ratio [-]")
     args = parser.parse_args(argv)
     model, _ = build_model()
-    print(f"{'family':16s} {'m_eff':>10s} {'kp (design)':>12s} {'kv (design)':>12s} {'kp (xml)':>12s} {'kv (xml)':>12s}")
+    print(
+        f"{'family':16s} {'m_eff':>10s} {'kp (design)':>12s} {'kv (design)':>12s} {'kp (xml)':>12s} {'kv (xml)':>12s}"
+    )
     for gains in design(model, args.fn, args.zeta):
         actuator = model.actuator(FAMILIES[gains.family][0])
         print(

@@ -49,13 +49,19 @@ def main(argv: list[str] | None = None) -> None:
     """Print the response tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.parse_args(argv)
-    print(f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}, mujoco {mujoco.__version__}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}, mujoco "
+        f"{mujoco.__version__}"
+    )
     for feedforward in (True, False):
         config = PlantConfig(feedforward=feedforward)
         plant = PlatformPlant(config)
         loop = PlatformPlant(replace(config, transport_delay_s=0.0, control_period_s=config.physics_timestep_s))
         print(f"\nfeedforward {'on' if feedforward else 'off'}")
-        print("| DOF | 2 Hz amplitude | gain error | phase lag beyond the delay | -3 dB bandwidth | acceleration reversal peak |")
+        print(
+            "| DOF | 2 Hz amplitude | gain error | phase lag beyond the delay | -3 dB bandwidth | acceleration "
+            "reversal peak |"
+        )
         print("|---|---|---|---|---|---|")
         for dof in DOF_NAMES:
             unit = "m" if dof in ("x", "y", "z") else "rad"
@@ -63,7 +69,8 @@ def main(argv: list[str] | None = None) -> None:
             band = bandwidth_hz(loop, dof, high_hz=100.0)
             band_text = "> 100 Hz" if band >= 100.0 else f"{band:.1f} Hz"
             print(
-                f"| {dof} | {response.amplitude:.4f} {unit} | {100 * (response.gain - 1):+.2f} % | {response.phase_deg:.1f} deg | "
+                f"| {dof} | {response.amplitude:.4f} {unit} | {100 * (response.gain - 1):+.2f} % | "
+                f"{response.phase_deg:.1f} deg | "
                 f"{band_text} | {reversal_overshoot(plant, dof):.3f} |"
             )
 

@@ -111,8 +111,10 @@ def soak(laps: int, out_dir: Path, record: bool = False, chunk_rows: int = 1000)
             samples.append((step, rss_mb()))
 
     result = run_scenario(scenario, out_dir, progress=progress, chunk_rows=chunk_rows)
-    steps, rss = (np.array(v) for v in zip(*samples)) if samples else (np.zeros(0, int), np.zeros(0))
-    return SoakResult(laps, result.simulated_s, result.wall_time_s, steps, rss, lap_steps, result.metrics.total_violations)
+    steps, rss = (np.array(v) for v in zip(*samples, strict=True)) if samples else (np.zeros(0, int), np.zeros(0))
+    return SoakResult(
+        laps, result.simulated_s, result.wall_time_s, steps, rss, lap_steps, result.metrics.total_violations
+    )
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -127,8 +129,14 @@ def main(argv: list[str] | None = None) -> None:
     start = time.perf_counter()
     result = soak(laps, Path(args.out), args.record)
     total = time.perf_counter() - start
-    print(f"machine: {platform.processor() or platform.machine()}, {platform.python_implementation()} {platform.python_version()}")
-    print(f"{laps} laps, {result.simulated_s / 3600:.2f} simulated h in {result.wall_s / 60:.1f} min of closed loop ({result.real_time_factor:.1f}x real time), {total / 60:.1f} min in all")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {platform.python_implementation()} "
+        f"{platform.python_version()}"
+    )
+    print(
+        f"{laps} laps, {result.simulated_s / 3600:.2f} simulated h in {result.wall_s / 60:.1f} min of closed loop "
+        f"({result.real_time_factor:.1f}x real time), {total / 60:.1f} min in all"
+    )
     print(f"plant violations: {result.violations}")
     print(f"{'lap':>5s} {'RSS [MB]':>10s}")
     for lap in range(laps + 1):
@@ -136,7 +144,10 @@ def main(argv: list[str] | None = None) -> None:
         if k < len(result.steps):
             print(f"{lap:5d} {result.rss_mb[k]:10.1f}")
     verdict = "within" if result.growth_mb <= GROWTH_BOUND_MB else "BEYOND"
-    print(f"RSS growth after the first lap: {result.growth_mb:+.1f} MB ({verdict} the {GROWTH_BOUND_MB:.0f} MB bound); peak {np.nanmax(result.rss_mb):.1f} MB")
+    print(
+        f"RSS growth after the first lap: {result.growth_mb:+.1f} MB ({verdict} the {GROWTH_BOUND_MB:.0f} MB "
+        f"bound); peak {np.nanmax(result.rss_mb):.1f} MB"
+    )
 
 
 if __name__ == "__main__":

@@ -120,7 +120,11 @@ def search(candidates: int, seed: int, jobs: int = 1, duration_s: float | None =
 def table(results: list[Candidate], rows: int = 5) -> str:
     """Markdown table of the best ``rows`` feasible and best ``rows`` infeasible candidates."""
     keys = list(RANGES)
-    head = "| feasible | corr f_x | corr f_y | interventions | violations | peak tilt rate [deg/s] | " + " | ".join(keys) + " |"
+    head = (
+        "| feasible | corr f_x | corr f_y | interventions | violations | peak tilt rate [deg/s] | "
+        + " | ".join(keys)
+        + " |"
+    )
     lines = [head, "|" + "---|" * (6 + len(keys))]
     chosen = [c for c in results if c.feasible][:rows] + [c for c in results if not c.feasible][:rows]
     for c in chosen:

@@ -59,7 +59,6 @@ from cueing.perception_model import (
 )
 from platform_model.limits import ReferenceWorkspace
 
-
 _KINEMATIC_FROM_FEEDBACK = np.array([0, 1, 2, 6, 7, 8, 3, 4, 5])
 """(p, v, angles) picked from the concatenated (pose, velocity) of the feedback."""
 
@@ -229,7 +228,7 @@ class MpcCueing:
     """The settings table ``[algorithm.mpc]`` of a scenario."""
 
     @classmethod
-    def from_config(cls, config: MpcConfig, context: AlgorithmContext) -> "MpcCueing":
+    def from_config(cls, config: MpcConfig, context: AlgorithmContext) -> MpcCueing:
         """The controller for the testbench's workspace, with the configured QP backend.
 
         Raises

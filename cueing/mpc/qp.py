@@ -178,7 +178,7 @@ class CondensedQP:
                 offset_free.append(rows @ prediction.free[j - 1])
                 offset_input.append(np.zeros((rows.shape[0], nu)))
                 groups.append(np.full(rows.shape[0], group))
-        seg_length = dict(zip(moves, np.diff(np.append(moves, np_))))
+        seg_length = dict(zip(moves, np.diff(np.append(moves, np_)), strict=True))
         rows = pose_rows[curved]
         for m in self.bezier_moves:
             end, duration = m + seg_length[m], seg_length[m] * period_s

@@ -44,7 +44,7 @@ class OptimalCueing:
     """The settings table ``[algorithm.optimal]`` of a scenario (``[algorithm.optimal.mpc]``: the MPC)."""
 
     @classmethod
-    def from_config(cls, config: OptimalConfig, context: AlgorithmContext) -> "OptimalCueing":
+    def from_config(cls, config: OptimalConfig, context: AlgorithmContext) -> OptimalCueing:
         """The optimum for the testbench's workspace (the one the MPC would plan in)."""
         if abs(config.control_period_s - context.control_period_s) > 1e-12:
             raise ValueError(f"mpc.control_period_s ({config.control_period_s}) differs from the testbench's "

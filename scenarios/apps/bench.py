@@ -193,7 +193,16 @@ def dump_qps(recorder: _Recorder, path: Path) -> None:
     f = np.array([p[0] for p in recorder.problems])
     lower = np.array([np.concatenate([recorder.x_lower, p[1]]) for p in recorder.problems])
     upper = np.array([np.concatenate([recorder.x_upper, p[2]]) for p in recorder.problems])
-    np.savez_compressed(path, H=recorder.hessian, A=rows, f=f, lower=lower, upper=upper, x=np.array(recorder.solutions), solve_time_s=np.array(recorder.times))
+    np.savez_compressed(
+        path,
+        H=recorder.hessian,
+        A=rows,
+        f=f,
+        lower=lower,
+        upper=upper,
+        x=np.array(recorder.solutions),
+        solve_time_s=np.array(recorder.times),
+    )
 
 
 def horizon_sweep(duration_s: float = 30.0, horizons: tuple[int, ...] = (25, 50, 100, 200, 400)) -> dict:
@@ -213,7 +222,15 @@ def horizon_sweep(duration_s: float = 30.0, horizons: tuple[int, ...] = (25, 50,
             loop = ClosedLoop(targets, mpc, IdealPlant(period), pivot, None, period)
             loop.reset()
             times = [loop.step().timing.algorithm_s for _ in range(loop.steps)]
-            rows.append({"Np": horizon, "Nc": config.control_moves, "qp_variables": mpc.qp.n, "qp_rows": int(mpc.qp.rows.shape[0]), **_stats(times)})
+            rows.append(
+                {
+                    "Np": horizon,
+                    "Nc": config.control_moves,
+                    "qp_variables": mpc.qp.n,
+                    "qp_rows": int(mpc.qp.rows.shape[0]),
+                    **_stats(times),
+                }
+            )
         out[name] = rows
     return out
 
@@ -230,7 +247,13 @@ def machine() -> dict:
         pass
     import os
 
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "mujoco": mujoco.__version__, "numpy": np.__version__}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+        "numpy": np.__version__,
+    }
 
 
 def _print(results: dict) -> None:
@@ -238,15 +261,24 @@ def _print(results: dict) -> None:
     print("\n1. MPC per step in the closed loop (make_step: reference + QP data + solve + command);")
     print("   the MPC of a default run: planned inside the envelope's limits (0.99 of the ranges,")
     print("   0.85 of the accelerations)")
-    print(f"{'backend':8s} {'vars':>5s} {'rows':>5s} {'median us':>10s} {'p99 us':>9s} {'max us':>9s} {'iters med/max':>14s}")
+    print(
+        f"{'backend':8s} {'vars':>5s} {'rows':>5s} {'median us':>10s} {'p99 us':>9s} {'max us':>9s} {'iters med/max':>14s}"
+    )
     for row in results["mpc_in_the_loop"]:
         s = row["step"]
-        print(f"{row['backend']:8s} {row['qp_variables']:5d} {row['qp_rows']:5d} {s['median_us']:10.1f} {s['p99_us']:9.1f} {s['max_us']:9.1f} {row['iterations_median']:7.0f}/{row['iterations_max']:<6d}")
+        print(
+            f"{row['backend']:8s} {row['qp_variables']:5d} {row['qp_rows']:5d} {s['median_us']:10.1f} {s['p99_us']:9.1f} {s['max_us']:9.1f} {row['iterations_median']:7.0f}/{row['iterations_max']:<6d}"
+        )
     loop = results["closed_loop"]
     print("\n2. closed loop, default lap (1 kHz physics, 100 Hz cueing)")
     for key, value in ((k, v) for k, v in loop.items() if k != "floor"):
-        print(f"{key:18s} {value['simulated_s']:7.1f} s simulated in {value['wall_s']:6.2f} s: {value['real_time_factor']:6.1f}x real time")
-        print("    where the time goes, per step [us]: " + ", ".join(f"{phase} {us:.1f}" for phase, us in value["per_step_us"].items()))
+        print(
+            f"{key:18s} {value['simulated_s']:7.1f} s simulated in {value['wall_s']:6.2f} s: {value['real_time_factor']:6.1f}x real time"
+        )
+        print(
+            "    where the time goes, per step [us]: "
+            + ", ".join(f"{phase} {us:.1f}" for phase, us in value["per_step_us"].items())
+        )
     floor = loop["floor"]
     print(
         f"whole step {floor['step_us']:.1f} us against raw physics (10 x mj_step) {floor['raw_physics_us']:.1f} us"
@@ -254,15 +286,21 @@ def _print(results: dict) -> None:
     )
     same = results["identical_qps"]
     print(f"\n3. backends on the same {same['qps']} QPs (recorded with {same['reference_backend']})")
-    print(f"{'backend':8s} {'median us':>10s} {'p99 us':>9s} {'max us':>9s} {'failures':>9s} {'max |dx| first move':>20s} {'max |dx| all':>13s}")
+    print(
+        f"{'backend':8s} {'median us':>10s} {'p99 us':>9s} {'max us':>9s} {'failures':>9s} {'max |dx| first move':>20s} {'max |dx| all':>13s}"
+    )
     for name, row in same["backends"].items():
         s = row["solve"]
-        print(f"{name:8s} {s['median_us']:10.1f} {s['p99_us']:9.1f} {s['max_us']:9.1f} {row['failures']:9d} {row['max_abs_difference_first_move']:20.2e} {row['max_abs_difference_all']:13.2e}")
+        print(
+            f"{name:8s} {s['median_us']:10.1f} {s['p99_us']:9.1f} {s['max_us']:9.1f} {row['failures']:9d} {row['max_abs_difference_first_move']:20.2e} {row['max_abs_difference_all']:13.2e}"
+        )
     print(f"\n4. horizon sweep (Nc = {MpcConfig().control_moves} moves; plant replaced by the model)")
     print(f"{'backend':8s} {'Np':>5s} {'vars':>5s} {'rows':>5s} {'median us':>10s} {'p99 us':>9s}")
     for name, rows in results["horizon_sweep"].items():
         for row in rows:
-            print(f"{name:8s} {row['Np']:5d} {row['qp_variables']:5d} {row['qp_rows']:5d} {row['median_us']:10.1f} {row['p99_us']:9.1f}")
+            print(
+                f"{name:8s} {row['Np']:5d} {row['qp_variables']:5d} {row['qp_rows']:5d} {row['median_us']:10.1f} {row['p99_us']:9.1f}"
+            )
 
 
 def main(args: argparse.Namespace) -> int:

@@ -18,10 +18,10 @@ from rich.table import Table
 
 from platform_model.checks import ConfigError
 from scenarios.apps.folders import output_folder
-from scenarios.outputs.cue_error import relative_to_optimum
-from scenarios.outputs.false_cues import totals
 from scenarios.apps.run import RunResult, run_scenario
 from scenarios.errors import CuebenchError, InputError
+from scenarios.outputs.cue_error import relative_to_optimum
+from scenarios.outputs.false_cues import totals
 from scenarios.outputs.metrics import scaling_text
 from scenarios.scenario import library, load_scenario
 
@@ -29,7 +29,14 @@ console = Console(stderr=True)
 
 
 def _progress_bar(description: str) -> Progress:
-    return Progress(TextColumn(description), BarColumn(), TextColumn("{task.percentage:>3.0f}%"), TimeRemainingColumn(), console=console, transient=True)
+    return Progress(
+        TextColumn(description),
+        BarColumn(),
+        TextColumn("{task.percentage:>3.0f}%"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+    )
 
 
 def run_with_progress(scenario, out_dir: Path, description: str) -> RunResult:
@@ -70,8 +77,13 @@ def summary_table(results: dict[str, RunResult]) -> Table:
                   *[str(r.metrics.total_violations) for r in results.values()])
     table.add_row(escape("envelope interventions [events]"),
                   *[str(sum(d.envelope_interventions for d in r.metrics.dofs.values())) for r in results.values()])
-    table.add_row(escape("peak tilt rate [deg/s]"), *[f"{r.metrics.peak_tilt_rate_deg_s:.2f}" for r in results.values()])
-    table.add_row(escape("solve time median / p99 [ms]"), *[f"{1e3 * r.metrics.solver.median_s:.3f} / {1e3 * r.metrics.solver.p99_s:.3f}" for r in results.values()])
+    table.add_row(
+        escape("peak tilt rate [deg/s]"), *[f"{r.metrics.peak_tilt_rate_deg_s:.2f}" for r in results.values()]
+    )
+    table.add_row(
+        escape("solve time median / p99 [ms]"),
+        *[f"{1e3 * r.metrics.solver.median_s:.3f} / {1e3 * r.metrics.solver.p99_s:.3f}" for r in results.values()],
+    )
     table.add_row("real-time factor [-]", *[_number(r.real_time_factor, ".1f") for r in results.values()])
     add_false_cue_rows(table, results)
     ratios = relative_to_optimum(results)
@@ -221,7 +233,13 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--lap", help="replay this lap file instead of the scenario's source (its name names the run)")
         p.add_argument("--format", help="format of --lap: csv (default), forza, tum, iac; any other CSV layout is read "
                        "through a column map: --set source.column_map=map.toml (see scenarios/sources/formats.py)")
-        p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario entry, e.g. algorithm.mpc.preview=true")
+        p.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            help="override a scenario entry, e.g. algorithm.mpc.preview=true",
+        )
 
     run = sub.add_parser("run", help="run a scenario closed loop")
     scenario_args(run)
@@ -240,9 +258,17 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_ = sub.add_parser("compare",
                           help="run algorithms or tunings side by side (or read finished runs) and write a report")
     scenario_args(cmp_, runs=True)
-    cmp_.add_argument("--algorithms", help="comma-separated algorithm types: mpc, washout, optimal, package.module:Class "
-                      "(default mpc,washout)")
-    cmp_.add_argument("--variant", action="append", default=[], metavar="NAME:KEY=VALUE[,KEY=VALUE]", help="an extra run with overrides, e.g. 'calm:algorithm.mpc.weights.input_rate=[0.3,0.45,0.05,170,400,5]'")
+    cmp_.add_argument(
+        "--algorithms",
+        help="comma-separated algorithm types: mpc, washout, optimal, package.module:Class (default mpc,washout)",
+    )
+    cmp_.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        metavar="NAME:KEY=VALUE[,KEY=VALUE]",
+        help="an extra run with overrides, e.g. 'calm:algorithm.mpc.weights.input_rate=[0.3,0.45,0.05,170,400,5]'",
+    )
     cmp_.add_argument("--out", help="output folder (default runs/compare or runs/compare-<lap>, numbered when taken)")
     cmp_.add_argument("--force", action="store_true", help="write into the output folder even if it holds a comparison")
     cmp_.add_argument("--preview-horizons", metavar="S,S", help="also run the MPC with preview at these horizons [s]")
@@ -290,7 +316,7 @@ def main(argv: list[str] | None = None) -> int:
         detail = f": {escape(str(exc))}" if str(exc) else ""
         console.print(f"[yellow]interrupted[/yellow]{detail}; completed steps are kept in the output folder")
         return 130
-    except Exception as exc:  # noqa: BLE001 - the user gets a message, not a traceback
+    except Exception as exc:
         if args.debug:
             raise
         console.print(f"[red]error:[/red] {type(exc).__name__}: {exc}\n(run with --debug for the traceback)")

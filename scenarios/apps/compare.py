@@ -32,15 +32,15 @@ from cueing.mpc.config import MpcConfig, MpcWeights
 from cueing.optimal.config import OptimalConfig
 from cueing.vestibular import CHANNELS
 from platform_model.limits import DOF_NAMES, TABLE_1
+from scenarios.algorithms import settings_key, spec_class
+from scenarios.apps.run import RunResult, run_scenario
 from scenarios.config_io import apply_overrides, load_toml, to_dict
 from scenarios.errors import InputError
 from scenarios.outputs.metrics import metrics_from_dict
 from scenarios.outputs.recording import LIMIT_RGB, TARGET_COLOUR, run_colours
 from scenarios.outputs.report import write_report
-from scenarios.apps.run import RunResult, run_scenario
-from scenarios.algorithms import settings_key, spec_class
-from scenarios.scenario import Scenario, run_name, scenario_from_dict, scenario_path
 from scenarios.outputs.trace import read_column
+from scenarios.scenario import Scenario, run_name, scenario_from_dict, scenario_path
 
 TILT_WEIGHT_FACTOR = 4.0
 """How much heavier the built-in Fig. 7 variant weighs the roll and pitch angles [-]."""

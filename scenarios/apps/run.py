@@ -149,7 +149,7 @@ def _drive(loop: ClosedLoop, outputs: RunOutputs, progress: Callable[[int, int],
     finally:
         wall = clock() - start
         outputs.close()
-    return _Drive(error is None, reason, error, wall, dict(zip(PHASES, totals)))
+    return _Drive(error is None, reason, error, wall, dict(zip(PHASES, totals, strict=True)))
 
 
 def run_scenario(

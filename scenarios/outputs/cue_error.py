@@ -31,7 +31,7 @@ class _HasTrace(Protocol):
 def cue_error(trace: str | Path, weights: MpcWeights = MpcWeights()) -> float:
     """The weighted RMS perceived error of a run (module docstring) [-]."""
     total = None
-    for c, w in zip(CHANNELS, weights.perceived):
+    for c, w in zip(CHANNELS, weights.perceived, strict=True):
         error = read_column(trace, f"platform_perceived_{c}") - read_column(trace, f"target_perceived_{c}")
         total = w * error**2 if total is None else total + w * error**2
     return float(np.sqrt(np.mean(total))) if total is not None and len(total) else 0.0

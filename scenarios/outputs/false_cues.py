@@ -78,7 +78,7 @@ def false_cue_metrics(
     """False cues per channel from a run's trace columns (``target_perceived_*``, ``platform_perceived_*``)."""
     return {
         c: channel_false_cues(column(f"target_perceived_{c}"), column(f"platform_perceived_{c}"), th, period_s)
-        for c, th in zip(CHANNELS, thresholds.channels)
+        for c, th in zip(CHANNELS, thresholds.channels, strict=True)
     }
 
 

@@ -13,11 +13,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from platform_model.limits import DOF_NAMES, TABLE_1  # noqa: E402
-from scenarios.outputs.trace import read_column  # noqa: E402
+from platform_model.limits import DOF_NAMES, TABLE_1
+from scenarios.outputs.trace import read_column
 
 LIMIT_STYLE = {"color": "tab:red", "ls": "--", "lw": 0.9}
 """How a limit line is drawn (dashed red, thin): a limit, not a signal."""
@@ -91,7 +91,7 @@ def tilt_rate_figure(results: Mapping, path: Path) -> None:
     """The larger of the measured roll and pitch rates against the tilt-rate threshold, per run."""
     fig, axes = plt.subplots(len(results), 1, figsize=(12, 2.2 * len(results) + 0.6), sharex=True, squeeze=False)
     time = None
-    for ax, (name, result) in zip(axes[:, 0], results.items()):
+    for ax, (name, result) in zip(axes[:, 0], results.items(), strict=True):
         time = read_column(result.trace_path, "time_s")
         rate = np.degrees(np.maximum(np.abs(read_column(result.trace_path, "vel_roll")),
                                      np.abs(read_column(result.trace_path, "vel_pitch"))))
@@ -111,7 +111,7 @@ def workspace_figure(results: Mapping, path: Path) -> None:
     fig, axes = plt.subplots(len(results), 1, figsize=(12, 2.4 * len(results) + 0.6), sharex=True, squeeze=False)
     colours = plt.get_cmap("tab10").colors
     time = None
-    for ax, (name, result) in zip(axes[:, 0], results.items()):
+    for ax, (name, result) in zip(axes[:, 0], results.items(), strict=True):
         time = read_column(result.trace_path, "time_s")
         for i, dof in enumerate(DOF_NAMES):
             used = read_column(result.trace_path, f"pos_{dof}") / TABLE_1.dof(dof).position

@@ -91,7 +91,11 @@ def blueprint() -> rrb.Blueprint:
                           rrb.TimeSeriesView(origin="/solver/status", name="solver status [0 ok, 1 fallback, 2 hold]"),
                           name="solver")
     return rrb.Blueprint(
-        rrb.Horizontal(rrb.Spatial3DView(origin="/rig", name="rig"), rrb.Tabs(fig5, cues, dofs, actuators, solver), column_shares=[2, 3]),
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="/rig", name="rig"),
+            rrb.Tabs(fig5, cues, dofs, actuators, solver),
+            column_shares=[2, 3],
+        ),
         collapse_panels=True,
     )
 
@@ -178,7 +182,11 @@ class RunRecording:
         rec.log("/solver/status", rr.SeriesPoints(names="status (0 ok, 1 fallback, 2 hold)"), static=True)
         rec.log("/rig", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for jack in JACKS:
-            rec.log(f"/rig/legs/{jack}", rr.Cylinders3D(lengths=[1.0], radii=[0.025], colors=[[200, 200, 210]], fill_mode="solid"), static=True)
+            rec.log(
+                f"/rig/legs/{jack}",
+                rr.Cylinders3D(lengths=[1.0], radii=[0.025], colors=[[200, 200, 210]], fill_mode="solid"),
+                static=True,
+            )
         for body in ("base", *MOVING_BODIES):
             body_id = model.body(body).id
             for geom in range(model.ngeom):
@@ -189,7 +197,11 @@ class RunRecording:
                     continue
                 path = f"/rig/{body}/{model.geom(geom).name}"
                 quat = model.geom_quat[geom]
-                rec.log(path, rr.Transform3D(translation=model.geom_pos[geom], quaternion=[quat[1], quat[2], quat[3], quat[0]]), static=True)
+                rec.log(
+                    path,
+                    rr.Transform3D(translation=model.geom_pos[geom], quaternion=[quat[1], quat[2], quat[3], quat[0]]),
+                    static=True,
+                )
                 rec.log(path, shape, static=True)
 
     def write(self, rows: np.ndarray, body_frames: np.ndarray, leg_ends: np.ndarray) -> None:
@@ -221,9 +233,12 @@ class RunRecording:
         for d in DOF_NAMES:
             scalars(f"/dof/{d}/position", _display(d, rows[:, COLUMN_INDEX[f"pos_{d}"]]))
             scalars(f"/dof/{d}/command", _display(d, rows[:, COLUMN_INDEX[f"cmd_{d}"]]))
-        for k, a in enumerate(ACTUATORS):
+        for a in ACTUATORS:
             name = a.removesuffix("_actuator")
-            scalars(f"/actuators/{a}/position", _display("yaw" if name == "yaw" else "x", rows[:, COLUMN_INDEX[f"act_{name}"]]))
+            scalars(
+                f"/actuators/{a}/position",
+                _display("yaw" if name == "yaw" else "x", rows[:, COLUMN_INDEX[f"act_{name}"]]),
+            )
         scalars("/solver/time_ms", 1e3 * rows[:, COLUMN_INDEX["solve_time_s"]])
         scalars("/solver/status", rows[:, COLUMN_INDEX["solver_status"]])
         for b, body in enumerate(MOVING_BODIES):
@@ -255,10 +270,14 @@ class RunRecording:
             for i, d in enumerate(DOF_NAMES):
                 bound = float(_display(d, np.array(self._limits.position[i])))
                 for side, sign in (("limit_low", -1.0), ("limit_high", 1.0)):
-                    self._rec.send_columns(f"/dof/{d}/{side}", indexes=index, columns=rr.Scalars.columns(scalars=np.full(2, sign * bound)))
+                    self._rec.send_columns(
+                        f"/dof/{d}/{side}", indexes=index, columns=rr.Scalars.columns(scalars=np.full(2, sign * bound))
+                    )
             for k, a in enumerate(ACTUATORS):
                 low, high = _display("yaw" if a == "yaw_actuator" else "x", self._strokes[k])
                 for side, value in (("stroke_low", low), ("stroke_high", high)):
-                    self._rec.send_columns(f"/actuators/{a}/{side}", indexes=index, columns=rr.Scalars.columns(scalars=np.full(2, value)))
+                    self._rec.send_columns(
+                        f"/actuators/{a}/{side}", indexes=index, columns=rr.Scalars.columns(scalars=np.full(2, value))
+                    )
         self._rec.flush()
         self._rec.disconnect()

@@ -23,18 +23,18 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from scipy import signal  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy import signal
 
-from cueing.vestibular import CHANNELS, REST_STIMULUS, perceive  # noqa: E402
-from platform_model.constants import GRAVITY  # noqa: E402
-from platform_model.limits import DOF_NAMES, TABLE_1  # noqa: E402
-from scenarios.outputs.figures import LIMIT_STYLE, channel_figure, tilt_rate_figure, workspace_figure  # noqa: E402
-from scenarios.outputs.metrics import scaling_text  # noqa: E402
-from scenarios.outputs.cue_error import relative_to_optimum  # noqa: E402
-from scenarios.outputs.result import RunResult  # noqa: E402
-from scenarios.outputs.trace import read_column  # noqa: E402
+from cueing.vestibular import CHANNELS, REST_STIMULUS, perceive
+from platform_model.constants import GRAVITY
+from platform_model.limits import DOF_NAMES, TABLE_1
+from scenarios.outputs.cue_error import relative_to_optimum
+from scenarios.outputs.figures import LIMIT_STYLE, channel_figure, tilt_rate_figure, workspace_figure
+from scenarios.outputs.metrics import scaling_text
+from scenarios.outputs.result import RunResult
+from scenarios.outputs.trace import read_column
 
 
 def _col(result: RunResult, name: str) -> np.ndarray:
@@ -49,12 +49,27 @@ def metrics_rows(results: dict[str, RunResult]) -> list[tuple[str, list[float | 
         rows.append((f"{c} correlation [-]", [m.channels[c].correlation for m in ms.values()]))
         rows.append((f"{c} gain [-]", [m.channels[c].gain for m in ms.values()]))
         rows.append((f"{c} normalised error [-]", [m.channels[c].normalised_error for m in ms.values()]))
-        rows.append((f"{c} RMSE [{'m/s^2' if c.startswith('f') else 'rad/s'}]", [m.channels[c].rmse for m in ms.values()]))
+        rows.append(
+            (f"{c} RMSE [{'m/s^2' if c.startswith('f') else 'rad/s'}]", [m.channels[c].rmse for m in ms.values()])
+        )
         rows.append((f"{c} lag [s]", [m.channels[c].lag_s for m in ms.values()]))
     for d in DOF_NAMES:
         for quantity in ("position", "velocity", "acceleration"):
-            rows.append((f"{d} peak {quantity} use [%]", [100 * getattr(m.dofs[d], quantity).peak_fraction for m in ms.values()]))
-        rows.append((f"{d} violations (plant) [-]", [float(sum(getattr(m.dofs[d], q).violations for q in ("position", "velocity", "acceleration"))) for m in ms.values()]))
+            rows.append(
+                (
+                    f"{d} peak {quantity} use [%]",
+                    [100 * getattr(m.dofs[d], quantity).peak_fraction for m in ms.values()],
+                )
+            )
+        rows.append(
+            (
+                f"{d} violations (plant) [-]",
+                [
+                    float(sum(getattr(m.dofs[d], q).violations for q in ("position", "velocity", "acceleration")))
+                    for m in ms.values()
+                ],
+            )
+        )
         rows.append((f"{d} envelope clamps [-]", [float(m.dofs[d].envelope_interventions) for m in ms.values()]))
     for c in CHANNELS:
         for kind in ("wrong_sign", "spurious", "missing"):
@@ -105,7 +120,7 @@ PSD_SEGMENT = 8192
 
 def _figure6(results: dict[str, RunResult], path: Path, control_period_s: float) -> None:
     fig, axes = plt.subplots(1, len(results), figsize=(5.5 * len(results), 4), sharey=True, squeeze=False)
-    for ax, (name, result) in zip(axes[0], results.items()):
+    for ax, (name, result) in zip(axes[0], results.items(), strict=True):
         tilt, translation = tilt_and_translation(result, control_period_s)
         target = _col(result, "target_perceived_f_x")
         segment = min(PSD_SEGMENT, len(target))
@@ -180,7 +195,13 @@ def write_report(
     for label, values in metrics_rows(results):
         lines.append(f"| {label} | " + " | ".join(_cell(v) for v in values) + " |")
     lines += ["", *sorted({scaling_text(r.metrics) for r in results.values()})]
-    lines += ["", "Runs: " + ", ".join(f"`{name}/`" for name in names) + " (each with `run.rrd`, `trace.parquet`, `metrics.json`); all together: `compare.rrd`.", ""]
+    lines += [
+        "",
+        "Runs: "
+        + ", ".join(f"`{name}/`" for name in names)
+        + " (each with `run.rrd`, `trace.parquet`, `metrics.json`); all together: `compare.rrd`.",
+        "",
+    ]
     lines += [f"![{figure}]({figure})" for figure in figures]
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")

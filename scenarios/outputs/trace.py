@@ -47,7 +47,11 @@ def _columns() -> tuple[Column, ...]:
         what = "specific force (with gravity)" if c.startswith("f_") else "angular velocity"
         cols += [
             Column(f"vehicle_{c}", u, f"vehicle {what} at the eye point, vehicle frame"),
-            Column(f"target_{c}", u, "the vehicle stimulus after per-channel scaling and limiting (what the driver should feel)"),
+            Column(
+                f"target_{c}",
+                u,
+                "the vehicle stimulus after per-channel scaling and limiting (what the driver should feel)",
+            ),
             Column(f"target_perceived_{c}", u, "vestibular perception of the target, relative to rest"),
             Column(f"platform_{c}", u, "eye-point sensor in the plant (accelerometer or gyro), cockpit frame"),
             Column(f"platform_perceived_{c}", u, "vestibular perception of the platform sensor, relative to rest"),
@@ -169,7 +173,9 @@ class TraceWriter:
         self._finish = finish
         self._finish_rows = chunk_rows if finish_rows is None else max(1, min(finish_rows, chunk_rows))
         self._finished = 0
-        self._schema = pa.schema([pa.field(c.name, pa.float64(), metadata={"unit": c.unit}) for c in COLUMNS], metadata=metadata)
+        self._schema = pa.schema(
+            [pa.field(c.name, pa.float64(), metadata={"unit": c.unit}) for c in COLUMNS], metadata=metadata
+        )
         self._writer = pq.ParquetWriter(self.path, self._schema)
         self._chunk = np.empty((chunk_rows, len(COLUMNS)))
         self._filled = 0

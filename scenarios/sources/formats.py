@@ -24,7 +24,7 @@ import numpy as np
 from scenarios.errors import InputError
 from scenarios.sources import validation
 from scenarios.sources.motion import VehicleMotion, level_road_specific_force
-from scenarios.sources.table import read_table
+from scenarios.sources.table import Table, read_table
 
 UNITS: dict[str, float] = {
     "m/s^2": 1.0,
@@ -181,7 +181,7 @@ class ColumnMap:
     name: str = "csv"
 
     @classmethod
-    def from_toml(cls, path: str | Path) -> "ColumnMap":
+    def from_toml(cls, path: str | Path) -> ColumnMap:
         """Load a column map from a TOML file (tables ``[a_x]`` ... with column, unit, sign)."""
         try:
             data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
@@ -367,7 +367,9 @@ def read_lap(path: str | Path, column_map: ColumnMap = GENERIC) -> ImportedLap:
         if gaps.size:
             first = int(gaps[-1]) + 1
             keep = slice(first, None)
-            notes.append(f"{source}: dropped {first} sample(s) before a {time[first] - time[first - 1]:.1f} s gap at the start")
+            notes.append(
+                f"{source}: dropped {first} sample(s) before a {time[first] - time[first - 1]:.1f} s gap at the start"
+            )
     time = time[keep]
     lines = lines[keep]
     notes += validation.check_time(time, source, column_map.time, lines)

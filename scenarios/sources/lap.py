@@ -48,7 +48,9 @@ class LapFile:
 
     def __post_init__(self) -> None:
         if not self.column_map and self.format not in FORMATS:
-            raise InputError(f"unknown lap format '{self.format}'", fix=f"use one of {', '.join(FORMATS)} or a column map")
+            raise InputError(
+                f"unknown lap format '{self.format}'", fix=f"use one of {', '.join(FORMATS)} or a column map"
+            )
         if self.start_s < 0 or (self.duration_s is not None and self.duration_s <= 0):
             raise InputError("lap start_s must be >= 0 and duration_s > 0")
         if self.repeat < 1:

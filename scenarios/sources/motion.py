@@ -56,7 +56,7 @@ class VehicleMotion:
         """Time of the last sample [s]."""
         return float(self.time_s[-1]) if len(self.time_s) else 0.0
 
-    def resampled(self, period_s: float) -> "VehicleMotion":
+    def resampled(self, period_s: float) -> VehicleMotion:
         """The motion on a uniform grid of ``period_s``, see :func:`resample`."""
         time, values = resample(self.time_s, self.stimulus, period_s)
         return VehicleMotion(time, values[:, :3], values[:, 3:], self.name)
@@ -75,7 +75,9 @@ def from_stimulus(time_s: np.ndarray, stimulus: np.ndarray, name: str) -> Vehicl
     return VehicleMotion(np.asarray(time_s, float), stimulus[:, :3].copy(), stimulus[:, 3:].copy(), name)
 
 
-def level_road_specific_force(acceleration: np.ndarray, roll: np.ndarray | None = None, pitch: np.ndarray | None = None) -> np.ndarray:
+def level_road_specific_force(
+    acceleration: np.ndarray, roll: np.ndarray | None = None, pitch: np.ndarray | None = None
+) -> np.ndarray:
     """Specific force from an acceleration without gravity and the vehicle attitude.
 
     Parameters
@@ -93,7 +95,9 @@ def level_road_specific_force(acceleration: np.ndarray, roll: np.ndarray | None 
     n = acceleration.shape[0]
     phi = np.zeros(n) if roll is None else roll
     theta = np.zeros(n) if pitch is None else pitch
-    gravity_in_body = GRAVITY * np.column_stack([-np.sin(theta), np.sin(phi) * np.cos(theta), np.cos(phi) * np.cos(theta)])
+    gravity_in_body = GRAVITY * np.column_stack(
+        [-np.sin(theta), np.sin(phi) * np.cos(theta), np.cos(phi) * np.cos(theta)]
+    )
     return acceleration + gravity_in_body
 
 

@@ -75,7 +75,9 @@ class Step:
 
     def motion(self) -> VehicleMotion:
         t = _grid(self.duration_s, self.period_s)
-        return _single_channel(f"step {self.channel}", self.channel, t, np.where(t >= self.start_s, self.amplitude, 0.0))
+        return _single_channel(
+            f"step {self.channel}", self.channel, t, np.where(t >= self.start_s, self.amplitude, 0.0)
+        )
 
 
 @dataclass(frozen=True)
@@ -169,7 +171,9 @@ class Chirp:
 
     def motion(self) -> VehicleMotion:
         t = _grid(self.duration_s, self.period_s)
-        values = self.amplitude * signal.chirp(t, self.start_hz, self.duration_s, self.stop_hz, method="linear", phi=-90)
+        values = self.amplitude * signal.chirp(
+            t, self.start_hz, self.duration_s, self.stop_hz, method="linear", phi=-90
+        )
         return _single_channel(f"chirp {self.channel} {self.start_hz}-{self.stop_hz} Hz", self.channel, t, values)
 
 
@@ -281,7 +285,11 @@ class DoubleLaneChange:
     period_s: float = 0.01
 
     def __post_init__(self) -> None:
-        _check(self, positive=("speed_mps", "offset_m", "transition_m", "hold_m", "duration_s", "period_s"), finite=("start_s",))
+        _check(
+            self,
+            positive=("speed_mps", "offset_m", "transition_m", "hold_m", "duration_s", "period_s"),
+            finite=("start_s",),
+        )
 
     def motion(self) -> VehicleMotion:
         t = _grid(self.duration_s, self.period_s)
@@ -291,7 +299,9 @@ class DoubleLaneChange:
         def curvature(u: np.ndarray) -> np.ndarray:  # y''(x) of one quintic transition
             s = np.clip(u / self.transition_m, 0.0, 1.0)
             inside = (u > 0) & (u < self.transition_m)
-            return np.where(inside, self.offset_m * (60.0 * s - 180.0 * s**2 + 120.0 * s**3) / self.transition_m**2, 0.0)
+            return np.where(
+                inside, self.offset_m * (60.0 * s - 180.0 * s**2 + 120.0 * s**3) / self.transition_m**2, 0.0
+            )
 
         y2 = curvature(x) - curvature(x - second)
         lateral = self.speed_mps**2 * y2
@@ -333,9 +343,14 @@ class RandomMotion:
     def __post_init__(self) -> None:
         _check(self, positive=("force_amplitude", "angular_amplitude", "bandwidth_hz", "duration_s", "period_s"))
         if self.force_amplitude > MAX_ACCELERATION or self.angular_amplitude > MAX_ANGULAR_VELOCITY:
-            raise InputError(f"RandomMotion amplitudes must be at most {MAX_ACCELERATION} m/s^2 and {MAX_ANGULAR_VELOCITY} rad/s")
+            raise InputError(
+                f"RandomMotion amplitudes must be at most {MAX_ACCELERATION} m/s^2 and {MAX_ANGULAR_VELOCITY} rad/s"
+            )
         if self.bandwidth_hz >= 0.5 / self.period_s:
-            raise InputError(f"RandomMotion.bandwidth_hz ({self.bandwidth_hz}) must be below the Nyquist frequency {0.5 / self.period_s} Hz")
+            raise InputError(
+                f"RandomMotion.bandwidth_hz ({self.bandwidth_hz}) must be below the Nyquist frequency "
+                f"{0.5 / self.period_s} Hz"
+            )
         if self.jumps < 0:
             raise InputError(f"RandomMotion.jumps must be >= 0, got {self.jumps!r}")
 
@@ -345,7 +360,11 @@ class RandomMotion:
         sos = signal.butter(2, self.bandwidth_hz, fs=1.0 / self.period_s, output="sos")
         deviation = signal.sosfiltfilt(sos, rng.standard_normal((len(t), 6)), axis=0)
         for channel in range(6):
-            for at, height in zip(rng.uniform(0.0, t[-1], self.jumps), rng.uniform(-1.0, 1.0, self.jumps) * deviation[:, channel].std() * 4):
+            for at, height in zip(
+                rng.uniform(0.0, t[-1], self.jumps),
+                rng.uniform(-1.0, 1.0, self.jumps) * deviation[:, channel].std() * 4,
+                strict=True,
+            ):
                 deviation[t >= at, channel] += height
         deviation -= deviation[0]  # start at rest
         peak = np.abs(deviation).max(axis=0)

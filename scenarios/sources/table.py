@@ -99,7 +99,9 @@ def read_table(path: str | Path, comment_prefix: str | None = None) -> Table:
     except OSError as exc:
         raise InputError(f"cannot read the file ({exc.strerror})", source=name, fix="check the path") from None
     if not raw.strip():
-        raise InputError("the file is empty", source=name, fix="export the lap again; a lap file needs a header and data rows")
+        raise InputError(
+            "the file is empty", source=name, fix="export the lap again; a lap file needs a header and data rows"
+        )
     if b"\x00" in raw[:4096]:
         raise InputError("this is not a text (CSV) file", source=name, fix="pass a comma-separated text file")
     try:

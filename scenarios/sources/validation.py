@@ -153,17 +153,32 @@ def check_motion(time_s: np.ndarray, specific_force: np.ndarray, angular_velocit
     for name, values in (("time", time_s), ("specific force", specific_force), ("angular velocity", angular_velocity)):
         bad = np.flatnonzero(~np.isfinite(np.reshape(values, (len(time_s), -1))).all(axis=1))
         if bad.size:
-            raise InputError(f"{name} is not finite at sample {int(bad[0])} (t = {float(time_s[bad[0]]) if np.isfinite(time_s[bad[0]]) else 'nan'})", source=source, fix="check the source's parameters")
+            raise InputError(
+                f"{name} is not finite at sample {int(bad[0])} (t = "
+                f"{float(time_s[bad[0]]) if np.isfinite(time_s[bad[0]]) else 'nan'})",
+                source=source,
+                fix="check the source's parameters",
+            )
     if len(time_s) < 2 or np.any(np.diff(time_s) <= 0):
         raise InputError("the time axis does not increase strictly", source=source)
     relative = np.asarray(specific_force) - np.array([0.0, 0.0, GRAVITY])
     for i, axis in enumerate("xyz"):
         k = int(np.argmax(np.abs(relative[:, i])))
         if abs(relative[k, i]) > MAX_ACCELERATION:
-            raise InputError(f"specific force f_{axis} of {specific_force[k, i]:.1f} m/s^2 at t = {time_s[k]:.2f} s is beyond any car", source=source, fix="lower the amplitude (10 g at most)")
+            raise InputError(
+                f"specific force f_{axis} of {specific_force[k, i]:.1f} m/s^2 at t = {time_s[k]:.2f} s is beyond "
+                "any car",
+                source=source,
+                fix="lower the amplitude (10 g at most)",
+            )
         k = int(np.argmax(np.abs(angular_velocity[:, i])))
         if abs(angular_velocity[k, i]) > MAX_ANGULAR_VELOCITY:
-            raise InputError(f"angular velocity w_{axis} of {angular_velocity[k, i]:.1f} rad/s at t = {time_s[k]:.2f} s is beyond any car body", source=source, fix="lower the amplitude (10 rad/s at most)")
+            raise InputError(
+                f"angular velocity w_{axis} of {angular_velocity[k, i]:.1f} rad/s at t = {time_s[k]:.2f} s is "
+                "beyond any car body",
+                source=source,
+                fix="lower the amplitude (10 rad/s at most)",
+            )
 
 
 def plausible(specific_force: np.ndarray, angular_velocity: np.ndarray) -> np.ndarray:

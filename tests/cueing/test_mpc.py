@@ -3,14 +3,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from scipy import optimize
 
 from cueing.interface import CueReference, PlatformFeedback, StepStatus
 from cueing.mpc.config import MpcConfig, MpcWeights
 from cueing.mpc.controller import MpcCueing
 from cueing.mpc.prediction import augment, build_prediction, move_steps
 from cueing.mpc.solvers import DaqpActiveSet, PiqpDense
-from cueing.perception_model import ANGLES, POSITIONS, VELOCITIES, build_perception_model
+from cueing.perception_model import build_perception_model
 from cueing.vestibular import GRAVITY, REST_STIMULUS, perceive
 from platform_model.ideal import IdealPlant
 from platform_model.limits import TABLE_1, CoupledLimit, ReferenceWorkspace
@@ -227,7 +226,9 @@ def test_backends_agree_on_the_first_move():
     for backend in (PiqpDense, DaqpActiveSet):
         mpc = MpcCueing(MpcConfig(), WORKSPACE, backend())
         moves = []
-        run_ideal(mpc, stimulus, perceived, lambda k, c: moves.append(mpc.last_solution.x[:6].copy()))
+        run_ideal(
+            mpc, stimulus, perceived, lambda k, c, mpc=mpc, moves=moves: moves.append(mpc.last_solution.x[:6].copy())
+        )
         first_moves[backend.name] = np.array(moves)
     # PIQP stops at its tolerances (the bench's section 3 measures ~1e-5 on the default lap)
     np.testing.assert_allclose(first_moves["piqp"], first_moves["daqp"], atol=2e-5)

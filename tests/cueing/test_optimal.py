@@ -9,12 +9,12 @@ from cueing.mpc.config import MpcConfig, MpcWeights
 from cueing.optimal.config import OptimalConfig
 from cueing.optimal.evaluate import InputRecorder, run_objective
 from cueing.vestibular import CHANNELS
+from scenarios.algorithms import AlgorithmSpec
 from scenarios.apps.run import run_scenario
 from scenarios.loop import build_loop
 from scenarios.outputs.freqresp import response
 from scenarios.outputs.metrics import correlation
 from scenarios.outputs.trace import read_column
-from scenarios.algorithms import AlgorithmSpec
 from scenarios.scenario import load_scenario, scenario_from_dict
 
 

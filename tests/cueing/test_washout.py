@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from cueing.interface import CueReference, PlatformFeedback
-from cueing.washout import ClassicalWashout, RotationalChannel, TiltChannel, TranslationalChannel, WashoutConfig
 from cueing.vestibular import GRAVITY, REST_STIMULUS
+from cueing.washout import ClassicalWashout, RotationalChannel, TiltChannel, TranslationalChannel, WashoutConfig
 
 PERIOD = 0.01
 REST = PlatformFeedback(np.zeros(6), np.zeros(6))

@@ -27,7 +27,9 @@ def test_joint_ranges_are_table_1(built):
 def test_direct_actuator_ctrlranges_are_table_1(built):
     model, _ = built
     for actuator, dof in DIRECT_DOFS.items():
-        np.testing.assert_allclose(model.actuator(actuator).ctrlrange, [-TABLE_1.dof(dof).position, TABLE_1.dof(dof).position])
+        np.testing.assert_allclose(
+            model.actuator(actuator).ctrlrange, [-TABLE_1.dof(dof).position, TABLE_1.dof(dof).position]
+        )
 
 
 def test_jack_strokes_allow_each_dof_its_full_range_alone(built):
@@ -58,7 +60,7 @@ def test_force_ranges_cover_table_1_accelerations(built):
     margin = PlantConfig().force_margin
     surge = model.joint("surge").dofadr[0]
     assert design.force_range[0] == pytest.approx(margin * full[surge, surge] * TABLE_1.x.acceleration)
-    for name, force in zip(ACTUATORS, design.force_range):
+    for name, force in zip(ACTUATORS, design.force_range, strict=True):
         np.testing.assert_allclose(model.actuator(name).forcerange, [-force, force])
         assert force > 0
 
@@ -92,7 +94,15 @@ def test_mjcf_conventions():
         assert home.ctrl[model.actuator(actuator).id] == pytest.approx(neutral[k], abs=1e-9)
     for actuator in DIRECT_DOFS:
         assert home.ctrl[model.actuator(actuator).id] == 0.0
-    for kind, count in (("body", model.nbody), ("joint", model.njnt), ("geom", model.ngeom), ("actuator", model.nu), ("site", model.nsite), ("sensor", model.nsensor), ("tendon", model.ntendon)):
+    for kind, count in (
+        ("body", model.nbody),
+        ("joint", model.njnt),
+        ("geom", model.ngeom),
+        ("actuator", model.nu),
+        ("site", model.nsite),
+        ("sensor", model.nsensor),
+        ("tendon", model.ntendon),
+    ):
         for i in range(count):
             name = getattr(model, kind)(i).name
             assert name or (kind == "body" and i == 0), f"unnamed {kind} {i}"

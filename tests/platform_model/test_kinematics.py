@@ -23,7 +23,7 @@ def test_inverse_kinematics_matches_mujoco_actuator_lengths(model):
     data = mujoco.MjData(model)
     actuators = [model.actuator(a).id for a in ACTUATORS]
     for pose in random_poses(20):
-        for value, joint in zip(pose, DOF_JOINTS.values()):
+        for value, joint in zip(pose, DOF_JOINTS.values(), strict=True):
             data.joint(joint).qpos[0] = value
         mujoco.mj_forward(model, data)
         np.testing.assert_allclose(kin.actuator_positions(pose), data.actuator_length[actuators], atol=1e-12)
@@ -34,7 +34,10 @@ def test_jacobian_matches_finite_differences(model):
     eps = 1e-7
     for pose in random_poses(5, seed=3):
         numeric = np.column_stack(
-            [(kin.actuator_positions(pose + eps * e) - kin.actuator_positions(pose - eps * e)) / (2 * eps) for e in np.eye(6)]
+            [
+                (kin.actuator_positions(pose + eps * e) - kin.actuator_positions(pose - eps * e)) / (2 * eps)
+                for e in np.eye(6)
+            ]
         )
         np.testing.assert_allclose(kin.jacobian(pose), numeric, atol=1e-7)
 

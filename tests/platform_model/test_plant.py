@@ -164,7 +164,7 @@ def test_transport_delay_holds_back_the_response():
     pose = np.zeros(6)
     pose[0] = 0.05
     moved_at = None
-    for k in range(10):
+    for _ in range(10):
         plant.command(pose)
         state = plant.step()
         if moved_at is None and abs(state.pose[0]) > 1e-6:

@@ -97,7 +97,9 @@ def test_bad_algorithm_type(kind, match):
 
 
 def test_unknown_algorithm_keys_are_refused_and_the_moved_backend_is_pointed_at():
-    with pytest.raises(InputError, match=r"lap.toml: unknown key 'algorithm.backend'\n.*did you mean algorithm.mpc.backend"):
+    with pytest.raises(
+        InputError, match=r"lap.toml: unknown key 'algorithm.backend'\n.*did you mean algorithm.mpc.backend"
+    ):
         load_scenario("lap", ["algorithm.backend='piqp'"])
     assert load_scenario("lap", ["algorithm.mpc.backend='piqp'"]).algorithm.config.backend == "piqp"
 

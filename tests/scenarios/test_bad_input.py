@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from platform_model.checks import ConfigError
-from scenarios.errors import InputError
 from scenarios.apps.run import run_scenario
+from scenarios.errors import InputError
 from scenarios.scenario import OutputSettings, Scenario
 from scenarios.sources.formats import GENERIC, Channel, ColumnMap, read_lap
 from scenarios.sources.synthetic import Step
@@ -161,11 +161,31 @@ def test_the_command_line_reports_a_bad_file_without_a_traceback(tmp_path):
     rows = good_rows()
     rows[7] = "0.070,nan,0.5,0.0,0.0,0.0,0.1"
     path = lap_file(tmp_path, rows)
-    result = subprocess.run([sys.executable, "-m", "scenarios.apps.cli", "run", "--lap", str(path), "--out", str(tmp_path / "out")], capture_output=True, text=True, cwd=ROOT)
+    result = subprocess.run(
+        [sys.executable, "-m", "scenarios.apps.cli", "run", "--lap", str(path), "--out", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert result.returncode == 2
     assert "column 'a_x', line 9: value is nan" in result.stderr.replace("\n", " ")
     assert "Traceback" not in result.stderr
-    debug = subprocess.run([sys.executable, "-m", "scenarios.apps.cli", "--debug", "run", "--lap", str(path), "--out", str(tmp_path / "out")], capture_output=True, text=True, cwd=ROOT)
+    debug = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "scenarios.apps.cli",
+            "--debug",
+            "run",
+            "--lap",
+            str(path),
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert "Traceback" in debug.stderr
 
 

@@ -4,9 +4,9 @@ import pytest
 from cueing.mpc.config import MpcConfig
 from cueing.mpc.controller import MpcCueing
 from cueing.washout import ClassicalWashout
+from scenarios.algorithms import registered
 from scenarios.config_io import apply_overrides, from_dict, parse_value, to_dict
 from scenarios.errors import InputError
-from scenarios.algorithms import registered
 from scenarios.scenario import library, load_scenario, scenario_from_dict
 from scenarios.sources.lap import LapFile
 from scenarios.sources.synthetic import Braking

@@ -11,8 +11,8 @@ from cueing.interface import StepStatus
 from cueing.mpc.config import MpcConfig
 from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import DaqpActiveSet, QPStatus
-from platform_model.limits import DOF_NAMES, TABLE_1
 from platform_model.envelope import EnvelopeConfig
+from platform_model.limits import DOF_NAMES, TABLE_1
 from scenarios.apps.run import run_scenario
 from scenarios.scenario import load_scenario
 
@@ -104,7 +104,9 @@ def test_a_failure_shorter_than_the_plan_is_bridged_and_the_controller_recovers(
 @pytest.mark.parametrize("kind", ["fail", "lie"])
 def test_persistent_failure_holds_then_returns_smoothly_to_neutral(kind, faulty_solver, tmp_path):
     start = 800  # 8 s into the lap, the rig is moving
-    algorithm = FaultyMpc(fail_from=start if kind == "fail" else 0, lie_from=start if kind == "lie" else 0, _solver_class=faulty_solver)
+    algorithm = FaultyMpc(
+        fail_from=start if kind == "fail" else 0, lie_from=start if kind == "lie" else 0, _solver_class=faulty_solver
+    )
     result = run_scenario(replace(lap(16.0), algorithm=algorithm), tmp_path)
     assert_safe(result)
     assert "held its pose" in result.metrics.fault

@@ -17,10 +17,10 @@ from hypothesis import strategies as st
 from cueing.interface import CueCommand, PlatformFeedback, StepStatus
 from cueing.mpc.config import MpcConfig, MpcWeights
 from cueing.washout import RotationalChannel, TiltChannel, TranslationalChannel, WashoutConfig
-from platform_model.limits import DOF_NAMES, TABLE_1
 from platform_model.envelope import EnvelopeConfig
-from scenarios.apps.run import run_scenario
+from platform_model.limits import DOF_NAMES, TABLE_1
 from scenarios.algorithms import AlgorithmSpec
+from scenarios.apps.run import run_scenario
 from scenarios.scenario import OutputSettings, Scenario
 from scenarios.sources.synthetic import RandomMotion
 from scenarios.sources.validation import MAX_ACCELERATION, MAX_ANGULAR_VELOCITY
@@ -58,7 +58,12 @@ def mpc_tunings(draw) -> AlgorithmSpec:
     """The MPC with every weight within a factor 10 of its default, horizons and margins drawn."""
     base = MpcWeights()
     weights = MpcWeights(
-        **{name: tuple(w * f for w, f in zip(getattr(base, name), draw(_factors(len(getattr(base, name)))))) for name in ("perceived", "position", "velocity", "input", "input_rate")}
+        **{
+            name: tuple(
+                w * f for w, f in zip(getattr(base, name), draw(_factors(len(getattr(base, name)))), strict=True)
+            )
+            for name in ("perceived", "position", "velocity", "input", "input_rate")
+        }
     )
     horizon = draw(st.integers(20, 150))
     config = MpcConfig(
@@ -76,7 +81,9 @@ def mpc_tunings(draw) -> AlgorithmSpec:
 def washout_tunings(draw) -> AlgorithmSpec:
     """The washout over the ranges of its random search (cueing/washout.py)."""
     def translational():
-        return TranslationalChannel(draw(st.floats(0.7, 4.0)), 1.0, draw(st.floats(0.1, 1.5)), draw(st.floats(0.2, 1.0)))
+        return TranslationalChannel(
+            draw(st.floats(0.7, 4.0)), 1.0, draw(st.floats(0.1, 1.5)), draw(st.floats(0.2, 1.0))
+        )
 
     def tilt():
         return TiltChannel(draw(st.floats(0.5, 5.0)), 1.0, draw(st.floats(0.5, 10.0)), draw(st.floats(1.0, 20.0)))
@@ -84,7 +91,13 @@ def washout_tunings(draw) -> AlgorithmSpec:
     def rotational():
         return RotationalChannel(draw(st.floats(0.3, 3.0)), 1.0, draw(st.floats(0.2, 1.0)))
 
-    channels = {"surge": translational(), "sway": translational(), "heave": translational(), "tilt_pitch": tilt(), "tilt_roll": tilt()}
+    channels = {
+        "surge": translational(),
+        "sway": translational(),
+        "heave": translational(),
+        "tilt_pitch": tilt(),
+        "tilt_roll": tilt(),
+    }
     config = WashoutConfig(**channels, roll=rotational(), pitch=rotational(), yaw=rotational())
     return AlgorithmSpec.of("washout", config)
 
@@ -105,7 +118,10 @@ def assert_inside_table_1(result, envelope: EnvelopeConfig | None = None):
     positions inside the envelope's tighter position fraction too."""
     metrics = result.metrics
     assert metrics.finished
-    assert metrics.total_violations == 0, {d: (v.position.peak_fraction, v.velocity.peak_fraction, v.acceleration.peak_fraction) for d, v in metrics.dofs.items()}
+    assert metrics.total_violations == 0, {
+        d: (v.position.peak_fraction, v.velocity.peak_fraction, v.acceleration.peak_fraction)
+        for d, v in metrics.dofs.items()
+    }
     table = pq.read_table(result.trace_path)
     for name in table.column_names:
         values = table.column(name).to_numpy()
@@ -117,9 +133,15 @@ def assert_inside_table_1(result, envelope: EnvelopeConfig | None = None):
             assert peak <= envelope.position_fraction * TABLE_1.position[i] * 1.005 + 1e-4, d
 
 
-@given(source=stimuli(), scaling=scalings(), algorithm=st.one_of(mpc_tunings(), washout_tunings()), envelope=envelopes())
-def test_any_stimulus_scaling_tuning_and_envelope_keeps_the_plant_inside(source, scaling, algorithm, envelope, tmp_path_factory):
-    scenario = Scenario("property", "", source, scaling, algorithm, envelope=envelope, output=OutputSettings(record=False))
+@given(
+    source=stimuli(), scaling=scalings(), algorithm=st.one_of(mpc_tunings(), washout_tunings()), envelope=envelopes()
+)
+def test_any_stimulus_scaling_tuning_and_envelope_keeps_the_plant_inside(
+    source, scaling, algorithm, envelope, tmp_path_factory
+):
+    scenario = Scenario(
+        "property", "", source, scaling, algorithm, envelope=envelope, output=OutputSettings(record=False)
+    )
     result = run_scenario(scenario, tmp_path_factory.mktemp("run"))
     assert_inside_table_1(result, envelope)
 
@@ -170,7 +192,14 @@ def test_a_rogue_algorithm_cannot_drive_the_plant_out_of_table_1(seed, nan_proba
 
 def test_the_default_mpc_and_washout_survive_the_largest_stimulus(tmp_path):
     """The boundary case on its own: 10 g and 10 rad/s with jumps, scaled 1:1 without limits."""
-    source = RandomMotion(seed=7, force_amplitude=MAX_ACCELERATION, angular_amplitude=MAX_ANGULAR_VELOCITY, bandwidth_hz=5.0, jumps=4, duration_s=DURATION_S)
+    source = RandomMotion(
+        seed=7,
+        force_amplitude=MAX_ACCELERATION,
+        angular_amplitude=MAX_ANGULAR_VELOCITY,
+        bandwidth_hz=5.0,
+        jumps=4,
+        duration_s=DURATION_S,
+    )
     scaling = CueScaling(gain=(1.0,) * 6, limit=None)
     for name, algorithm in (("mpc", AlgorithmSpec.of("mpc")), ("washout", AlgorithmSpec.of("washout"))):
         result = run_scenario(Scenario(name, "", source, scaling, algorithm, output=OutputSettings(record=False)),

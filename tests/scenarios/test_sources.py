@@ -14,7 +14,6 @@ from scenarios.sources.synthetic import SYNTHETIC, Braking, Chirp, DoubleLaneCha
 from scenarios.sources.table import read_table
 
 
-
 def write_csv(path, header, rows):
     path.write_text(",".join(header) + "\n" + "\n".join(",".join(f"{v}" for v in r) for r in rows) + "\n")
     return path
@@ -32,9 +31,13 @@ def test_generic_format_units_signs_and_gravity(tmp_path):
 def test_generic_format_puts_gravity_back_with_the_attitude(tmp_path):
     roll, pitch = math.radians(3.0), math.radians(-2.0)
     rows = [[0.01 * k, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, roll, pitch] for k in range(20)]
-    lap = read_lap(write_csv(tmp_path / "lap.csv", ["time_s", "a_x", "a_y", "a_z", "w_x", "w_y", "w_z", "roll", "pitch"], rows))
+    lap = read_lap(
+        write_csv(tmp_path / "lap.csv", ["time_s", "a_x", "a_y", "a_z", "w_x", "w_y", "w_z", "roll", "pitch"], rows)
+    )
     f = lap.motion.specific_force[0]
-    np.testing.assert_allclose(f, GRAVITY * np.array([-math.sin(pitch), math.sin(roll) * math.cos(pitch), math.cos(roll) * math.cos(pitch)]))
+    np.testing.assert_allclose(
+        f, GRAVITY * np.array([-math.sin(pitch), math.sin(roll) * math.cos(pitch), math.cos(roll) * math.cos(pitch)])
+    )
     assert f[0] > 0  # nose up on a slope feels like accelerating
 
 
@@ -57,7 +60,9 @@ def test_column_map_units_signs_products_and_gravity_included(tmp_path):
 
 
 def test_column_map_from_toml(tmp_path):
-    (tmp_path / "map.toml").write_text('time = "t"\n[a_x]\ncolumn = "ax"\nunit = "g"\n[w_z]\ncolumn = "r"\nunit = "deg/s"\nsign = -1.0\n')
+    (tmp_path / "map.toml").write_text(
+        'time = "t"\n[a_x]\ncolumn = "ax"\nunit = "g"\n[w_z]\ncolumn = "r"\nunit = "deg/s"\nsign = -1.0\n'
+    )
     column_map = ColumnMap.from_toml(tmp_path / "map.toml")
     assert column_map.a_x == Channel("ax", "g") and column_map.w_z.sign == -1.0 and column_map.time == "t"
     (tmp_path / "bad.toml").write_text('tme = "t"\n')

@@ -39,7 +39,7 @@ def car() -> Car:
 def shipped() -> dict[str, np.ndarray]:
     """The shipped CSV, one array per column."""
     table = np.loadtxt(DEFAULT_OUTPUT, delimiter=",", skiprows=1)
-    return dict(zip(COLUMNS, table.T))
+    return dict(zip(COLUMNS, table.T, strict=True))
 
 
 def road_frame(d: dict[str, np.ndarray]) -> np.ndarray:
@@ -224,7 +224,16 @@ def test_closure_needs_usable_unknowns():
         close_course("x", (Straight(None), quarter, quarter, quarter, Corner("left", 50.0, None, 20.0, 20.0)))
     with pytest.raises(ValueError, match="parallel"):
         close_course(
-            "x", (Straight(None), quarter, Straight(100.0), quarter, Straight(None), quarter, Corner("left", 50.0, None, 20.0, 20.0))
+            "x",
+            (
+                Straight(None),
+                quarter,
+                Straight(100.0),
+                quarter,
+                Straight(None),
+                quarter,
+                Corner("left", 50.0, None, 20.0, 20.0),
+            ),
         )
     square = close_course(
         "x", (Straight(None), quarter, Straight(None), quarter, Straight(200.0), quarter, Straight(200.0),

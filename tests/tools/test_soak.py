@@ -15,5 +15,10 @@ def test_three_laps_run_clean_with_flat_memory(tmp_path):
     assert len(result.rss_mb) > 40
     # flat: after the first lap, growth within the bound, and no steady climb lap over lap
     assert result.growth_mb <= GROWTH_BOUND_MB
-    laps = [result.rss_mb[(result.steps >= k * result.first_lap_steps) & (result.steps < (k + 1) * result.first_lap_steps)].max() for k in (1, 2)]
+    laps = [
+        result.rss_mb[
+            (result.steps >= k * result.first_lap_steps) & (result.steps < (k + 1) * result.first_lap_steps)
+        ].max()
+        for k in (1, 2)
+    ]
     assert laps[1] - laps[0] <= GROWTH_BOUND_MB / 2

@@ -211,8 +211,10 @@ def close_course(name: str, segments: tuple[Segment, ...]) -> Course:
         raise ValueError("the two closure straights are (nearly) parallel; pick two that are not")
     lengths = np.linalg.solve(basis.T, -xy[-1])
     if np.any(lengths <= 1.0):
-        raise ValueError(f"closing the course needs closure straights of {lengths.round(1).tolist()} m; adjust the layout")
-    for i, length in zip(free_straights, lengths):
+        raise ValueError(
+            f"closing the course needs closure straights of {lengths.round(1).tolist()} m; adjust the layout"
+        )
+    for i, length in zip(free_straights, lengths, strict=True):
         segs[i] = Straight(float(length))
     return Course(name, tuple(segs), *_knots(tuple(segs)))
 

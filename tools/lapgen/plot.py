@@ -7,10 +7,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from tools.lapgen.generate import Lap  # noqa: E402
+from tools.lapgen.generate import Lap
 
 
 def plot_lap(lap: Lap, path: Path) -> None:

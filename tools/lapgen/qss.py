@@ -36,7 +36,7 @@ def _forward(car: Car, kappa: list[float], v_lat: list[float], step: float, v_st
     """Accelerating pass from ``v_start`` [m/s] over the grid [m/s]."""
     v = min(v_start, v_lat[0])
     out = [v]
-    for k, v_next_max in zip(kappa[:-1], v_lat[1:]):
+    for k, v_next_max in zip(kappa[:-1], v_lat[1:], strict=True):
         drive = min(_ellipse_rest(car, v, k) * car.traction_force(v), car.engine_force(v))
         u = v * v + 2.0 * step * (drive - car.resistance(v)) / car.mass
         v = min(math.sqrt(max(u, 0.0)), v_next_max)
@@ -48,7 +48,7 @@ def _backward(car: Car, kappa: list[float], v_lat: list[float], step: float, v_e
     """Braking pass from the end of the grid, integrated backwards from ``v_end`` [m/s] [m/s]."""
     v = min(v_end, v_lat[-1])
     out = [v]
-    for k, v_prev_max in zip(kappa[:0:-1], v_lat[-2::-1]):
+    for k, v_prev_max in zip(kappa[:0:-1], v_lat[-2::-1], strict=True):
         brake = _ellipse_rest(car, v, k) * car.grip_force(v)
         u = v * v + 2.0 * step * (brake + car.resistance(v)) / car.mass
         v = min(math.sqrt(u), v_prev_max)

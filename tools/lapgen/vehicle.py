@@ -61,7 +61,10 @@ class Car:
         if self.drivetrain_efficiency == 0 or self.rear_weight_fraction == 0:
             raise ValueError("Car.drivetrain_efficiency and Car.rear_weight_fraction must be > 0")
         if self.load_sensitivity >= 1:
-            raise ValueError(f"Car.load_sensitivity must be < 1 (friction > 0 at twice the static load), got {self.load_sensitivity!r}")
+            raise ValueError(
+                "Car.load_sensitivity must be < 1 (friction > 0 at twice the static load), got "
+                f"{self.load_sensitivity!r}"
+            )
 
     @property
     def weight(self) -> float:

@@ -186,7 +186,7 @@ class PacketReceiver:
         """Close the socket."""
         self._sock.close()
 
-    def __enter__(self) -> "PacketReceiver":
+    def __enter__(self) -> PacketReceiver:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -8,9 +8,9 @@ import pytest
 
 from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import BACKENDS, resolve_backend
+from scenarios.algorithms import AlgorithmSpec
 from scenarios.apps.bench import _recorded_qps, backends_on_identical_qps, dump_qps
 from scenarios.apps.run import run_scenario
-from scenarios.algorithms import AlgorithmSpec
 from scenarios.scenario import load_scenario
 
 
@@ -42,7 +42,15 @@ def test_the_dumped_qps_reload_and_their_solutions_satisfy_their_constraints(rec
     rng = np.random.default_rng(0)
     for i in rng.choice(k, 10, replace=False):
         solver = piqp.DenseSolver()
-        solver.setup(np.asfortranarray(qps["H"]), qps["f"][i], None, None, np.asfortranarray(qps["A"]), qps["lower"][i], qps["upper"][i])
+        solver.setup(
+            np.asfortranarray(qps["H"]),
+            qps["f"][i],
+            None,
+            None,
+            np.asfortranarray(qps["A"]),
+            qps["lower"][i],
+            qps["upper"][i],
+        )
         assert solver.solve() == piqp.PIQP_SOLVED
         np.testing.assert_allclose(solver.result.x[:60], qps["x"][i][:60], atol=1e-4)
 
@@ -68,4 +76,6 @@ def test_the_composed_step_gives_the_plain_closed_loop_trace(tmp_path):
     for name in traces[True].column_names:
         if name in ("solve_time_s", "solver_iterations"):
             continue
-        np.testing.assert_allclose(traces[True].column(name).to_numpy(), traces[False].column(name).to_numpy(), atol=1e-6, err_msg=name)
+        np.testing.assert_allclose(
+            traces[True].column(name).to_numpy(), traces[False].column(name).to_numpy(), atol=1e-6, err_msg=name
+        )

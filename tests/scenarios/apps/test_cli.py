@@ -39,7 +39,14 @@ def test_list_names_the_shipped_scenarios(capsys):
     ],
 )
 def test_bad_input_exits_2_with_a_message_and_no_traceback(args, expected, tmp_path):
-    result = subprocess.run([sys.executable, "-m", "scenarios.apps.cli", *args, "--out", str(tmp_path)] if args[0] == "run" else [sys.executable, "-m", "scenarios.apps.cli", *args], capture_output=True, text=True, cwd=ROOT)
+    result = subprocess.run(
+        [sys.executable, "-m", "scenarios.apps.cli", *args, "--out", str(tmp_path)]
+        if args[0] == "run"
+        else [sys.executable, "-m", "scenarios.apps.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert result.returncode == 2
     assert expected in result.stderr
     assert "Traceback" not in result.stderr + result.stdout

@@ -112,7 +112,7 @@ def test_a_stopped_sender_parks_the_platform_and_a_resumed_one_reengages_smoothl
 def test_bad_reordered_and_flooded_packets_are_counted_and_dropped(tmp_path):
     fmt, started = packet_format("generic"), threading.Event()
     motion = LapFile("", start_s=10.0, duration_s=3.0).read().motion.resampled(1 / 60)
-    packets = [fmt.encode(float(t), s) for t, s in zip(motion.time_s, motion.stimulus)]
+    packets = [fmt.encode(float(t), s) for t, s in zip(motion.time_s, motion.stimulus, strict=True)]
     nan = bytearray(packets[30])
     struct.pack_into("<f", nan, 12, math.nan)  # f_x
     schedule, expected = [], {"size": 0, "non_finite": 0, "duplicate": 0, "out_of_order": 0}

@@ -8,9 +8,9 @@ import pyarrow.parquet as pq
 import pytest
 from rerun.chunk import RrdReader
 
+from scenarios.algorithms import AlgorithmSpec
 from scenarios.apps import cli
 from scenarios.apps.run import run_scenario
-from scenarios.algorithms import AlgorithmSpec
 from scenarios.scenario import load_scenario
 
 STOP_AT = 250
@@ -57,7 +57,10 @@ def rows_per_entity(path):
 
 @pytest.mark.parametrize(
     ("error", "note"),
-    [(KeyboardInterrupt(), "interrupted by the user at step 250"), (RuntimeError("solver crashed"), "stopped by an error (RuntimeError('solver crashed')) at step 250")],
+    [
+        (KeyboardInterrupt(), "interrupted by the user at step 250"),
+        (RuntimeError("solver crashed"), "stopped by an error (RuntimeError('solver crashed')) at step 250"),
+    ],
 )
 def test_an_interrupted_run_keeps_every_completed_step(error, note, tmp_path):
     scenario = replace(load_scenario("lap", ["duration_s=10"]), algorithm=InterruptedMpc(_error=error))

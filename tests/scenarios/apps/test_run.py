@@ -9,10 +9,10 @@ from rerun.chunk import RrdReader
 
 from cueing.vestibular import CHANNELS
 from platform_model.limits import DOF_NAMES
-from scenarios.outputs.metrics import is_finite
 from scenarios.apps.run import run_scenario
-from scenarios.scenario import library, load_scenario
+from scenarios.outputs.metrics import is_finite
 from scenarios.outputs.trace import COLUMNS
+from scenarios.scenario import library, load_scenario
 
 # Tracking bounds on the default lap with the default tuning (tilt-rate limit on): Pearson
 # correlation of perceived longitudinal and lateral specific force, platform vs target.
@@ -36,7 +36,9 @@ def test_every_shipped_scenario_stays_inside_the_workspace(name, tmp_path):
     scenario = load_scenario(name, ["output.record=false"])
     result = run_scenario(scenario, tmp_path)
     assert result.metrics.finished and result.metrics.fault is None
-    assert result.metrics.total_violations == 0, json.dumps({d: v.__dict__ for d, v in result.metrics.dofs.items()}, default=str)
+    assert result.metrics.total_violations == 0, json.dumps(
+        {d: v.__dict__ for d, v in result.metrics.dofs.items()}, default=str
+    )
 
 
 def test_default_lap_inside_the_workspace_in_both_modes(lap_runs):
@@ -84,7 +86,12 @@ def test_recording_reads_back_with_the_documented_entities(tmp_path):
         if static == "static=False":
             rows[entity] = rows.get(entity, 0) + int(count)
     steps = result.metrics.steps
-    for entity in [f"/cues/{c}/target" for c in CHANNELS] + [f"/cues/{c}/platform" for c in CHANNELS] + [f"/dof/{d}/position" for d in DOF_NAMES] + ["/rig/cockpit", "/rig/legs/jack_front", "/solver/time_ms", "/actuators/surge_actuator/position"]:
+    for entity in (
+        [f"/cues/{c}/target" for c in CHANNELS]
+        + [f"/cues/{c}/platform" for c in CHANNELS]
+        + [f"/dof/{d}/position" for d in DOF_NAMES]
+        + ["/rig/cockpit", "/rig/legs/jack_front", "/solver/time_ms", "/actuators/surge_actuator/position"]
+    ):
         assert rows.get(entity) == steps, entity
     assert rows["/dof/pitch/limit_high"] == 2  # drawn at the start and the end
     assert "/rig/cockpit/driver_head" in summary and "Capsules3D" in summary and "Transform3D" in summary

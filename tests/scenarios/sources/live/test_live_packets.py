@@ -8,7 +8,13 @@ from cueing.vestibular import GRAVITY
 from scenarios.errors import InputError
 from scenarios.sources.formats import FORZA, read_lap
 from scenarios.sources.live.packets import (
-    FORZA_LAYOUTS, GENERIC_LAYOUT, GENERIC_MAGIC, ForzaFormat, GenericFormat, Problem, packet_format,
+    FORZA_LAYOUTS,
+    GENERIC_LAYOUT,
+    GENERIC_MAGIC,
+    ForzaFormat,
+    GenericFormat,
+    Problem,
+    packet_format,
 )
 
 STIMULUS = np.array([1.5, -2.0, GRAVITY + 0.4, 0.1, -0.2, 0.3])

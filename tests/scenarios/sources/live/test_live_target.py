@@ -57,7 +57,7 @@ def test_the_causal_filter_delay_is_the_stated_one():
     target = LiveTarget(LiveConfig(engage_s=0.01), T, CueScaling(gain=(1.0,) * 6, limit=None))
     times = np.arange(400) * T
     ramp = [REST_STIMULUS + np.array([0.5 * t, 0, 0, 0, 0, 0]) for t in times]
-    out = [target.update(fed(v, t), t).vehicle[0] for v, t in zip(ramp, times)]
+    out = [target.update(fed(v, t), t).vehicle[0] for v, t in zip(ramp, times, strict=True)]
     lag = times[-1] - out[-1] / 0.5
     assert lag == pytest.approx(filter_delay_s(10.0, T), rel=0.01)
     assert filter_delay_s(10.0, T) == pytest.approx(0.0218, abs=1e-4)
@@ -70,9 +70,14 @@ def test_stale_feed_fades_to_rest_and_parks_then_reengages_without_a_step():
     silent = run(target, 100, 2.0)  # the last packet came at 1.99 s
     ages = np.array([s.age_s for s in silent])
     states = [s.state for s in silent]
-    assert all(st is FeedState.LIVE for st, a in zip(states, ages) if a <= cfg.stale_after_s)
-    assert all(st is FeedState.STALE for st, a in zip(states, ages) if cfg.stale_after_s < a <= cfg.park_after_s)
-    assert all(st is FeedState.PARKED for st, a in zip(states, ages) if a > cfg.park_after_s) and target.parked
+    assert all(st is FeedState.LIVE for st, a in zip(states, ages, strict=True) if a <= cfg.stale_after_s)
+    assert all(
+        st is FeedState.STALE for st, a in zip(states, ages, strict=True) if cfg.stale_after_s < a <= cfg.park_after_s
+    )
+    assert (
+        all(st is FeedState.PARKED for st, a in zip(states, ages, strict=True) if a > cfg.park_after_s)
+        and target.parked
+    )
     parked = [s for s in silent if s.state is FeedState.PARKED]
     np.testing.assert_array_equal(parked[0].reference.stimulus, REST_STIMULUS)  # at rest when parked
     assert "no valid telemetry packet for 0.5" in target.park_reason(2.0 + 0.52)
