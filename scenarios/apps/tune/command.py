@@ -152,7 +152,7 @@ def main(args: argparse.Namespace) -> int:
         if trial.values is None:
             console.print(f"trial {trial.number}: [red]failed[/red] {trial.user_attrs.get('error', '')}")
             return
-        values = ", ".join(f"{n} {v:.3f}" for n, v in zip(OBJECTIVES, trial.values))
+        values = ", ".join(f"{n} {v:.3f}" for n, v in zip(OBJECTIVES, trial.values, strict=True))
         state = (
             "feasible"
             if trial.user_attrs["feasible"]

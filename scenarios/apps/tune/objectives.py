@@ -99,7 +99,7 @@ class LapScore:
 def score_lap(metrics: RunMetrics, config: ObjectiveConfig) -> LapScore:
     """Score one run from its metrics."""
     errors, weight, weighted = {}, 0.0, 0.0
-    for c, w in zip(CHANNELS, config.channel_weights):
+    for c, w in zip(CHANNELS, config.channel_weights, strict=True):
         error = metrics.channels[c].normalised_error
         if error is not None:
             errors[c] = error
@@ -161,7 +161,9 @@ class TrialOutcome:
         parts = []
         for name, lap in self.laps.items():
             what = [
-                f"{n} {v}" for n, v in zip(CONSTRAINTS[:3], (lap.violations, lap.interventions, lap.hold_steps)) if v
+                f"{n} {v}"
+                for n, v in zip(CONSTRAINTS[:3], (lap.violations, lap.interventions, lap.hold_steps), strict=True)
+                if v
             ]
             if not lap.finished:
                 what.append("fault")

@@ -113,7 +113,9 @@ def plot_pareto(trials: list[FrozenTrial], path: Path) -> None:
     complete = [t for t in trials if t.state == TrialState.COMPLETE]
     front, default = pareto_front(trials), default_trial(trials)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
-    for ax, (j, label) in zip(axes, ((1, "worst lap's cue error [-]"), (2, "false-cue time, all laps [s]"))):
+    for ax, (j, label) in zip(
+        axes, ((1, "worst lap's cue error [-]"), (2, "false-cue time, all laps [s]")), strict=True
+    ):
         groups = (
             ([t for t in complete if not _feasible(t)], dict(marker="x", color="0.6", label="infeasible")),
             ([t for t in complete if _feasible(t)], dict(marker="o", color="tab:blue", alpha=0.5, label="feasible")),

@@ -96,7 +96,7 @@ def seed_from(study: optuna.Study, other: optuna.Study) -> int:
 
 
 def _record(study: optuna.Study, trial: optuna.Trial, outcome: TrialOutcome) -> None:
-    for name, value in zip(CONSTRAINTS, outcome.constraints):
+    for name, value in zip(CONSTRAINTS, outcome.constraints, strict=True):
         trial.set_constraint(name, value)
     trial.set_user_attr("feasible", not any(outcome.constraints))
     trial.set_user_attr("reason", outcome.reason)
