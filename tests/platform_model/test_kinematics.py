@@ -69,7 +69,7 @@ def test_the_kept_pass_is_the_fresh_one(model):
     """The last evaluation with derivatives is reused only for the same (z, roll, pitch)."""
     kept, fresh = RigKinematics.from_model(model), RigKinematics.from_model(model)
     poses = random_poses(30, seed=3)
-    for a, b in zip(poses, poses[1:], strict=True):
+    for a, b in zip(poses[:-1], poses[1:], strict=True):
         kept.jack_states(float(a[2]), float(a[3]), float(a[4]))  # the envelope's pass
         for pose in (a, b):  # the same pose (kept), then another (not stale)
             for got, want in zip(kept.evaluate(pose), RigKinematics.from_model(model).evaluate(pose), strict=True):
