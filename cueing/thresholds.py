@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cueing.vestibular import TILT_RATE_THRESHOLD_DEG_S
+from platform_model.checks import require_positive
 
 
 @dataclass(frozen=True)
@@ -58,8 +59,7 @@ class PerceptionThresholds:
             values = getattr(self, name)
             if len(values) != 3 or not all(math.isfinite(v) and v > 0 for v in values):
                 raise ValueError(f"PerceptionThresholds.{name} needs 3 finite values > 0, got {values!r}")
-        if not (math.isfinite(self.tilt_rate) and self.tilt_rate > 0):
-            raise ValueError(f"PerceptionThresholds.tilt_rate must be finite and > 0, got {self.tilt_rate!r}")
+        require_positive(self, "tilt_rate")
 
     @property
     def channels(self) -> np.ndarray:

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 from cueing.mpc.config import MpcConfig
+from platform_model.checks import require_non_negative, require_positive
 
 
 @dataclass(frozen=True)
@@ -43,12 +44,10 @@ class OptimalConfig:
     def __post_init__(self) -> None:
         if self.window_s is not None and not (math.isfinite(self.window_s) and self.window_s > 0):
             raise ValueError("OptimalConfig.window_s must be > 0 or None")
-        if not (math.isfinite(self.overlap_s) and self.overlap_s >= 0):
-            raise ValueError("OptimalConfig.overlap_s must be >= 0")
+        require_non_negative(self, "overlap_s")
         if self.window_s is not None and not self.overlap_s < self.window_s:
             raise ValueError("OptimalConfig.overlap_s must be shorter than window_s")
-        if not (math.isfinite(self.max_duration_s) and self.max_duration_s > 0):
-            raise ValueError("OptimalConfig.max_duration_s must be > 0")
+        require_positive(self, "max_duration_s")
         if not (self.eps_abs > 0 and self.eps_rel >= 0 and self.max_iter >= 1):
             raise ValueError("OptimalConfig needs eps_abs > 0, eps_rel >= 0, max_iter >= 1")
 

@@ -21,6 +21,7 @@ from typing import Protocol
 
 import numpy as np
 
+from platform_model.constants import GRAVITY
 from scenarios.errors import InputError
 from scenarios.sources import validation
 from scenarios.sources.motion import VehicleMotion, level_road_specific_force
@@ -28,7 +29,7 @@ from scenarios.sources.table import Table, read_table
 
 UNITS: dict[str, float] = {
     "m/s^2": 1.0,
-    "g": 9.80665,
+    "g": GRAVITY,  # the project's one gravity: a recording at rest in g reads exactly the rig's f_z
     "rad/s": 1.0,
     "deg/s": math.pi / 180.0,
     "rad": 1.0,

@@ -37,6 +37,7 @@ from scipy import signal
 from cueing.filterbank import FilterBank
 from cueing.interface import CueReference
 from cueing.vestibular import REST_STIMULUS, StreamingPerception, VestibularParameters
+from platform_model.checks import require_fraction, require_positive
 from scenarios.errors import InputError
 from scenarios.sources.live.receiver import Drain
 from scenarios.targets import CueScaling
@@ -76,12 +77,8 @@ class LiveConfig:
     park_fraction: float = 0.5
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.park_fraction) and 0 < self.park_fraction <= 1):
-            raise InputError(f"live.park_fraction must be in (0, 1], got {self.park_fraction!r}")
-        for name in ("stale_after_s", "park_after_s", "engage_s", "cutoff_hz", "resync_s"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise InputError(f"live.{name} must be a positive number, got {value!r}")
+        require_positive(self, "stale_after_s", "park_after_s", "engage_s", "cutoff_hz", "resync_s")
+        require_fraction(self, "park_fraction")
         if self.park_after_s <= self.stale_after_s:
             raise InputError(
                 f"live.park_after_s ({self.park_after_s}) must exceed live.stale_after_s ({self.stale_after_s})"

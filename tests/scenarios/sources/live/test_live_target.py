@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from cueing.vestibular import GRAVITY, REST_STIMULUS, perceive
+from platform_model.checks import ConfigError
 from scenarios.errors import InputError
 from scenarios.sources.live.receiver import Drain, LiveSample
 from scenarios.sources.live.target import FeedState, LiveConfig, LiveTarget, filter_delay_s
@@ -32,7 +33,7 @@ def run(target, steps, start, value=None, paused=False):
 def test_config_is_checked():
     with pytest.raises(InputError):
         LiveConfig(stale_after_s=0.5, park_after_s=0.5)
-    with pytest.raises(InputError):
+    with pytest.raises(ConfigError, match="LiveConfig.cutoff_hz must be finite and > 0"):
         LiveConfig(cutoff_hz=math.nan)
     with pytest.raises(InputError):
         LiveTarget(LiveConfig(cutoff_hz=60.0), T, SCALING)
