@@ -52,7 +52,7 @@ def test_column_map_units_signs_products_and_gravity_included(tmp_path):
         roll=None, pitch=None, gravity_included=True, name="custom",
     )
     m = read_lap(path, column_map).motion
-    np.testing.assert_allclose(m.specific_force[0], [0.5 * 9.80665, -0.2 * 9.80665, 9.80665])
+    np.testing.assert_allclose(m.specific_force[0], [0.5 * GRAVITY, -0.2 * GRAVITY, GRAVITY])
     np.testing.assert_allclose(m.angular_velocity[0], [0.0, 0.0, math.radians(10.0)])
     assert m.time_s[1] == pytest.approx(0.01)
     product = replace(column_map, a_y=Channel("speed_kmh", "km/h", times="yaw_dps", times_unit="deg/s"))
