@@ -89,7 +89,9 @@ def _hermite_basis(substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         ],
         axis=1,
     )
-    slope = np.stack([6 * tau**2 - 6 * tau, 3 * tau**2 - 4 * tau + 1, 6 * tau - 6 * tau**2, 3 * tau**2 - 2 * tau], axis=1)
+    slope = np.stack(
+        [6 * tau**2 - 6 * tau, 3 * tau**2 - 4 * tau + 1, 6 * tau - 6 * tau**2, 3 * tau**2 - 2 * tau], axis=1
+    )
     curvature = np.stack([12 * tau - 6, 6 * tau - 4, 6 - 12 * tau, 6 * tau - 2], axis=1)
     return value, slope, curvature
 

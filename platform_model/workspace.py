@@ -95,7 +95,7 @@ class WorkspaceClamp:
         """
         if not math.isfinite(sum(pose)):
             return False
-        for v, b in zip(pose, self._bounds):
+        for v, b in zip(pose, self._bounds, strict=True):
             if not -b <= v <= b:
                 return False
         s, (n0, n1, n2) = self._half_stroke, self._neutral
@@ -138,8 +138,8 @@ class WorkspaceClamp:
         if values is None or not all(math.isfinite(v) for v in values):
             raise ValueError(f"pose setpoint must be a finite 6-vector, got {requested!r}")
         # scalar arithmetic: this runs every control period on a 6-vector
-        applied = [v if -b <= v <= b else (b if v > b else -b) for v, b in zip(values, self._bounds)]
-        position_clamped = np.array([a != v for a, v in zip(applied, values)])
+        applied = [v if -b <= v <= b else (b if v > b else -b) for v, b in zip(values, self._bounds, strict=True)]
+        position_clamped = np.array([a != v for a, v in zip(applied, values, strict=True)])
         z, roll, pitch = applied[2], applied[3], applied[4]
         stroke_clamped = not self._fits(z, roll, pitch)
         if stroke_clamped:

@@ -23,7 +23,7 @@ def test_inverse_kinematics_matches_mujoco_actuator_lengths(model):
     data = mujoco.MjData(model)
     actuators = [model.actuator(a).id for a in ACTUATORS]
     for pose in random_poses(20):
-        for value, joint in zip(pose, DOF_JOINTS.values()):
+        for value, joint in zip(pose, DOF_JOINTS.values(), strict=True):
             data.joint(joint).qpos[0] = value
         mujoco.mj_forward(model, data)
         np.testing.assert_allclose(kin.actuator_positions(pose), data.actuator_length[actuators], atol=1e-12)
@@ -34,7 +34,10 @@ def test_jacobian_matches_finite_differences(model):
     eps = 1e-7
     for pose in random_poses(5, seed=3):
         numeric = np.column_stack(
-            [(kin.actuator_positions(pose + eps * e) - kin.actuator_positions(pose - eps * e)) / (2 * eps) for e in np.eye(6)]
+            [
+                (kin.actuator_positions(pose + eps * e) - kin.actuator_positions(pose - eps * e)) / (2 * eps)
+                for e in np.eye(6)
+            ]
         )
         np.testing.assert_allclose(kin.jacobian(pose), numeric, atol=1e-7)
 
@@ -66,9 +69,9 @@ def test_the_kept_pass_is_the_fresh_one(model):
     """The last evaluation with derivatives is reused only for the same (z, roll, pitch)."""
     kept, fresh = RigKinematics.from_model(model), RigKinematics.from_model(model)
     poses = random_poses(30, seed=3)
-    for a, b in zip(poses, poses[1:]):
+    for a, b in zip(poses[:-1], poses[1:], strict=True):
         kept.jack_states(float(a[2]), float(a[3]), float(a[4]))  # the envelope's pass
         for pose in (a, b):  # the same pose (kept), then another (not stale)
-            for got, want in zip(kept.evaluate(pose), RigKinematics.from_model(model).evaluate(pose)):
+            for got, want in zip(kept.evaluate(pose), RigKinematics.from_model(model).evaluate(pose), strict=True):
                 np.testing.assert_array_equal(got, want)
         np.testing.assert_array_equal(kept.jack_extensions(a), fresh.jack_extensions(a))

@@ -165,7 +165,7 @@ def test_transport_delay_holds_back_the_response():
     pose = np.zeros(6)
     pose[0] = 0.05
     moved_at = None
-    for k in range(10):
+    for _ in range(10):
         plant.command(pose)
         state = plant.step()
         if moved_at is None and abs(state.pose[0]) > 1e-6:
@@ -268,7 +268,9 @@ def test_delay_line_written_after_the_period_is_the_substep_loop_bit_for_bit():
     late.reset(), loop.reset()
     mujoco.mj_setState(loop.model, plain, *_full_state(loop))
     for _ in range(300):
-        rate = np.clip(rate + rng.normal(0.0, 0.05, 6) * TABLE_1.acceleration, -TABLE_1.velocity, TABLE_1.velocity) * 0.5
+        rate = (
+            np.clip(rate + rng.normal(0.0, 0.05, 6) * TABLE_1.acceleration, -TABLE_1.velocity, TABLE_1.velocity) * 0.5
+        )
         pose = np.clip(pose + 0.01 * rate, -0.5 * TABLE_1.position, 0.5 * TABLE_1.position)
         late.command(pose, rate), loop.command(pose, rate)
         for target in loop._targets:
