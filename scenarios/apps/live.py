@@ -38,7 +38,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from scenarios.apps.run import RunOutputs
+from scenarios.apps.run import RunOutputs, frozen_heap
 from scenarios.loop import build_loop
 from scenarios.outputs.metrics import RunMetrics, metrics_from_trace
 from scenarios.scenario import Scenario
@@ -172,21 +172,22 @@ def run_live(
     if started is not None:
         started.set()
     try:
-        while (steps is None or loop.k < steps) and not (stop is not None and stop.is_set()):
-            now = pacer.wait()
-            was_parked = target.parked
-            step = target.update(receiver.drain(now), now)
-            t = loop.k * period
-            if target.parked and not was_parked:
-                events.append({"time_s": t, "event": "parked", "reason": target.ended(loop.k)})
-            elif was_parked and not target.parked:
-                if loop.fault is not None and loop.fault.startswith(PARK_REASON):  # not a fault of another kind
-                    loop.envelope.release()
-                    loop.algorithm.reset(loop.feedback(loop.state))
-                events.append({"time_s": t, "event": "re-engaged"})
-            outputs.capture(loop.k)
-            outputs.add(loop.step())
-            rows.extend((t, int(step.state), step.weight, step.age_s, step.source_time_s))
+        with frozen_heap():
+            while (steps is None or loop.k < steps) and not (stop is not None and stop.is_set()):
+                now = pacer.wait()
+                was_parked = target.parked
+                step = target.update(receiver.drain(now), now)
+                t = loop.k * period
+                if target.parked and not was_parked:
+                    events.append({"time_s": t, "event": "parked", "reason": target.ended(loop.k)})
+                elif was_parked and not target.parked:
+                    if loop.fault is not None and loop.fault.startswith(PARK_REASON):  # not a fault of another kind
+                        loop.envelope.release()
+                        loop.algorithm.reset(loop.feedback(loop.state))
+                    events.append({"time_s": t, "event": "re-engaged"})
+                outputs.capture(loop.k)
+                outputs.add(loop.step())
+                rows.extend((t, int(step.state), step.weight, step.age_s, step.source_time_s))
         finished = True
     except BaseException as exc:  # noqa: BLE001 - outputs must survive Ctrl-C or any error; re-raised below
         error = exc

@@ -4,10 +4,11 @@
 
     loop = build_loop(scenario, algorithm)
     loop.reset()
-    while not loop.done:
-        outputs.capture(loop.k)        # rig poses for the recording, at the step's start
-        record = loop.step()           # one control period
-        outputs.add(record)            # trace row (and recording), flushed per chunk
+    with frozen_heap():                # the collector leaves the set-up's objects alone
+        while not loop.done:
+            outputs.capture(loop.k)    # rig poses for the recording, at the step's start
+            record = loop.step()       # one control period
+            outputs.add(record)        # trace row (and recording), flushed per chunk
 
 Row ``k`` of the trace holds the state measured at the start of step ``k`` (time
 ``k * T``), the reference of step ``k`` and the setpoint sent in it. Outputs go to one
@@ -18,9 +19,11 @@ completed step is flushed and ``metrics.json`` says that the run did not finish.
 
 from __future__ import annotations
 
+import gc
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -33,12 +36,33 @@ from scenarios.loop import AlgorithmSpec, ClosedLoop, StepRecord, build_loop
 from scenarios.outputs.metrics import metrics_from_trace
 from scenarios.outputs.recording import RunRecording
 from scenarios.outputs.result import RunResult
-from scenarios.outputs.trace import PLATFORM_COLUMNS, PLATFORM_PERCEIVED_COLUMNS, TraceWriter, fill_row
+from scenarios.outputs.trace import PLATFORM_COLUMNS, PLATFORM_PERCEIVED_COLUMNS, TraceWriter, trace_rows
 from scenarios.scenario import Scenario
 
 PHASES = ("reference", "algorithm", "envelope", "plant command", "physics", "trace and recording")
 """The phases of :attr:`RunResult.phase_time_s`: the five of :class:`scenarios.loop.StepTiming`
 and the outputs."""
+
+
+_GATHER_ROWS = 50
+"""Steps whose records wait to become trace rows together (:func:`~scenarios.outputs.trace.trace_rows`):
+enough that the gather runs column by column, few enough that the records die young (batches of 1000
+kept them alive into the collector's older generations, which then cost more than the gather saved)."""
+
+
+@contextmanager
+def frozen_heap() -> Iterator[None]:
+    """Keep the garbage collector off the objects that exist before a run starts (``gc.freeze``).
+
+    They are the libraries', the models', the QP's: about 200 000 objects, which every full
+    collection scans - 60 ms on the bench machine, once or twice a lap: a missed control period in
+    live mode and 4.6 us a step amortised. The objects the loop makes are collected as before.
+    """
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 class RunOutputs:
@@ -83,6 +107,7 @@ class RunOutputs:
             self.legs = np.empty((chunk_rows, 3, 2, 3))
         metadata = {"scenario": json.dumps(scenario.summary())}
         self.trace = TraceWriter(out / "trace.parquet", metadata, chunk_rows, self._finish_chunk, finish_rows)
+        self._pending: list[StepRecord] = []
 
     def _finish_chunk(self, rows: np.ndarray, first: int) -> None:
         rows[:, PLATFORM_PERCEIVED_COLUMNS] = self.perception.process(rows[:, PLATFORM_COLUMNS])
@@ -100,12 +125,21 @@ class RunOutputs:
 
     def add(self, record: StepRecord) -> bool:
         """Add the step's trace row; True when that completed (and wrote) a chunk."""
-        fill_row(self.trace.row(), record)
-        return self.trace.commit() is not None
+        pending = self._pending
+        pending.append(record)
+        return len(pending) >= min(_GATHER_ROWS, self.trace.finish_rows) and self._write_pending()
+
+    def _write_pending(self) -> bool:
+        wrote = self.trace.write(trace_rows(self._pending)) if self._pending else False
+        self._pending.clear()
+        return wrote
 
     def close(self) -> None:
         """Flush and close the files."""
-        self.trace.close()
+        try:
+            self._write_pending()
+        finally:
+            self.trace.close()
         if self.recording is not None:
             self.recording.close()
 
@@ -130,18 +164,19 @@ def _drive(loop: ClosedLoop, outputs: RunOutputs, progress: Callable[[int, int],
     start = clock()
     error, reason = None, None
     try:
-        while not loop.done:
-            t0 = clock()
-            outputs.capture(loop.k)
-            t1 = clock()
-            record = loop.step()
-            t2 = clock()
-            if outputs.add(record) and progress is not None:
-                progress(loop.k, steps)
-            t3 = clock()
-            for i, seconds in enumerate(record.timing):
-                totals[i] += seconds
-            totals[5] += (t1 - t0) + (t3 - t2)
+        with frozen_heap():
+            while not loop.done:
+                t0 = clock()
+                outputs.capture(loop.k)
+                t1 = clock()
+                record = loop.step()
+                t2 = clock()
+                if outputs.add(record) and progress is not None:
+                    progress(loop.k, steps)
+                t3 = clock()
+                for i, seconds in enumerate(record.timing):
+                    totals[i] += seconds
+                totals[5] += (t1 - t0) + (t3 - t2)
     except BaseException as exc:  # noqa: BLE001 - outputs must survive Ctrl-C or any error; re-raised below
         error = exc
         what = "interrupted by the user" if isinstance(exc, KeyboardInterrupt) else f"stopped by an error ({exc!r})"

@@ -8,7 +8,7 @@ to the last flush, and the runner flushes the rest on its way out.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -102,42 +102,54 @@ PLATFORM_PERCEIVED_COLUMNS = group("platform_perceived_", CHANNELS)
 _ACTUATOR_NAMES = tuple(a.removesuffix("_actuator") for a in ACTUATORS)
 _SCALARS = ("time_s", "solve_time_s", "solver_status", "solver_iterations")
 _FLAGS = ("envelope_stroke_limited", "envelope_fault", "plant_clamped")
-_ROW_ORDER = np.concatenate(
-    [group(prefix, CHANNELS) for prefix in ("vehicle_", "target_", "target_perceived_", "platform_")]
+_GATHERED = (
+    [group(prefix, CHANNELS) for prefix in ("vehicle_", "target_", "target_perceived_")]
+    + [group("platform_", CHANNELS[:3]), group("platform_", CHANNELS[3:])]
     + [group(prefix, DOF_NAMES) for prefix in ("cmd_", "pos_", "vel_", "acc_")]
     + [group("act_", _ACTUATOR_NAMES), group("force_", _ACTUATOR_NAMES), group("envelope_", DOF_NAMES)]
     + [np.array([COLUMN_INDEX[name] for name in _SCALARS + _FLAGS])]
 )
-"""The columns :func:`fill_row` writes, in the order it gathers the values."""
+"""The column groups :func:`trace_rows` fills, in the order it gathers them."""
 
 
-def fill_row(row: np.ndarray, record: StepRecord) -> None:
-    """Fill a trace row (in place) from a closed-loop step on the MuJoCo plant.
+def trace_rows(records: Sequence[StepRecord]) -> np.ndarray:
+    """The trace rows of closed-loop steps on the MuJoCo plant, (len(records), len(COLUMNS)).
 
-    Every column but ``platform_perceived_*``, which needs the whole run's platform signal
-    (:class:`~cueing.vestibular.StreamingPerception`, per chunk). One gather and one
-    scatter, not one assignment per group (this runs every control step).
+    Every column but ``platform_perceived_*`` (left unset), which needs the whole run's platform
+    signal (:class:`~cueing.vestibular.StreamingPerception`, per chunk). Column by column over a
+    batch of records: one gather per column group instead of one per step (the runner keeps a
+    chunk's records and turns them into rows together).
     """
-    state, command, setpoint, reference = record.state, record.command, record.setpoint, record.reference
-    scalars = (record.time_s, command.solve_time_s, int(command.status), command.iterations)
-    flags = (setpoint.stroke_limited, setpoint.fault is not None, record.clamp.clamped)
-    row[_ROW_ORDER] = np.concatenate(
-        (
-            record.vehicle,
-            reference.stimulus,
-            reference.perceived,
-            state.eye_specific_force,
-            state.eye_angular_velocity,
-            setpoint.pose,
-            state.pose,
-            state.pose_rate,
-            state.acceleration,
-            state.actuator_position,
-            state.actuator_force,
-            setpoint.intervened,
-            scalars + flags,
-        )
+    n = len(records)
+    states = [r.state for r in records]
+    setpoints = [r.setpoint for r in records]
+    references = [r.reference for r in records]
+
+    def stacked(vectors: list[np.ndarray]) -> np.ndarray:
+        return np.concatenate(vectors).reshape(n, -1)
+
+    groups = (
+        [r.vehicle for r in records],
+        [r.stimulus for r in references],
+        [r.perceived for r in references],
+        [s.eye_specific_force for s in states],
+        [s.eye_angular_velocity for s in states],
+        [s.pose for s in setpoints],
+        [s.pose for s in states],
+        [s.pose_rate for s in states],
+        [s.acceleration for s in states],
+        [s.actuator_position for s in states],
+        [s.actuator_force for s in states],
+        [s.intervened for s in setpoints],
     )
+    rows = np.empty((n, len(COLUMNS)))
+    for columns, vectors in zip(_GATHERED[:-1], groups, strict=True):
+        rows[:, columns] = stacked(vectors)
+    rows[:, _GATHERED[-1]] = [
+        (r.time_s, c.solve_time_s, c.status, c.iterations, s.stroke_limited, s.fault is not None, r.clamp.clamped)
+        for r, c, s in zip(records, (r.command for r in records), setpoints, strict=True)
+    ]
+    return rows
 
 
 class TraceWriter:
@@ -184,18 +196,29 @@ class TraceWriter:
         self._filled = 0
         self.rows_written = 0
 
-    def row(self) -> np.ndarray:
-        """The next row to fill in place (a view); call :meth:`commit` when it is complete."""
-        return self._chunk[self._filled]
+    @property
+    def finish_rows(self) -> int:
+        """Rows between two calls of ``finish`` (``chunk_rows`` unless ``finish_rows`` was given)."""
+        return self._finish_rows
 
-    def commit(self) -> np.ndarray | None:
-        """Finish the current row; when the chunk is full, write it and return it."""
-        self._filled += 1
-        if self._filled == len(self._chunk):
-            return self.flush()
-        if self._filled - self._finished >= self._finish_rows:
-            self._finish_pending()
-        return None
+    def write(self, rows: np.ndarray) -> bool:
+        """Append rows, (n, len(COLUMNS)); True when that completed (and wrote) a chunk.
+
+        The rows are finished (``finish``) and written exactly as if they had come one at a time:
+        every ``finish_rows`` rows and at the end of each chunk.
+        """
+        wrote, start, chunk = False, 0, len(self._chunk)
+        while start < len(rows):
+            take = min(len(rows) - start, chunk - self._filled, self._finish_rows - (self._filled - self._finished))
+            self._chunk[self._filled : self._filled + take] = rows[start : start + take]
+            self._filled += take
+            start += take
+            if self._filled == chunk:
+                self.flush()
+                wrote = True
+            elif self._filled - self._finished >= self._finish_rows:
+                self._finish_pending()
+        return wrote
 
     def _finish_pending(self) -> None:
         if self._finish is not None and self._filled > self._finished:

@@ -10,7 +10,7 @@ from platform_model.limits import TABLE_1
 from platform_model.plant import PlatformPlant
 from platform_model.reference_point import ReferencePoint
 from scenarios.loop import ClosedLoop, build_loop, planning_workspace
-from scenarios.outputs.trace import COLUMN_INDEX, COLUMNS, fill_row
+from scenarios.outputs.trace import COLUMN_INDEX, trace_rows
 from scenarios.scenario import load_scenario
 from scenarios.targets import TargetMotion
 
@@ -68,8 +68,7 @@ def test_the_plant_clamp_is_reported_and_lands_in_the_trace():
     loop.reset()
     record = loop.step()
     assert record.clamp.clamped and np.all(np.abs(record.clamp.applied) <= np.asarray(TABLE_1.position) + 1e-12)
-    row = np.zeros(len(COLUMNS))
-    fill_row(row, record)
+    (row,) = trace_rows([record])
     assert row[COLUMN_INDEX["plant_clamped"]] == 1.0
 
 

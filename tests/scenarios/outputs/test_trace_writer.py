@@ -4,7 +4,7 @@ import pyarrow.parquet as pq
 from scenarios.outputs.trace import COLUMNS, TraceWriter
 
 
-def write(path, rows, chunk_rows, finish_rows):
+def write(path, rows, chunk_rows, finish_rows, batches=()):
     calls = []
 
     def finish(chunk, first):
@@ -12,9 +12,11 @@ def write(path, rows, chunk_rows, finish_rows):
         chunk[:, 1] = first + np.arange(len(chunk))  # in place: what the runner does with the perception
 
     writer = TraceWriter(path, {}, chunk_rows, finish, finish_rows)
-    for values in rows:
-        writer.row()[:] = values
-        writer.commit()
+    start = 0
+    for size in batches:  # blocks of rows of any size: the writer splits them where it must
+        writer.write(rows[start : start + size])
+        start += size
+    writer.write(rows[start:])
     writer.close()
     return pq.read_table(path).to_pandas().to_numpy(), calls, pq.ParquetFile(path).metadata.num_row_groups
 
@@ -23,6 +25,11 @@ def test_finishing_rows_early_keeps_the_file_and_its_row_groups(tmp_path):
     rows = np.random.default_rng(3).normal(size=(2500, len(COLUMNS)))
     whole, whole_calls, groups = write(tmp_path / "a.parquet", rows, 1000, None)
     early, early_calls, early_groups = write(tmp_path / "b.parquet", rows, 1000, 30)
+    ones, ones_calls, _ = write(tmp_path / "c.parquet", rows, 1000, 30, [1] * 2500)
+    odd, odd_calls, _ = write(tmp_path / "d.parquet", rows, 1000, 30, [7, 993, 1, 1200, 44])
+    np.testing.assert_array_equal(early, ones)
+    np.testing.assert_array_equal(early, odd)
+    assert early_calls == ones_calls == odd_calls  # the same finishing, however the rows arrive
     np.testing.assert_array_equal(whole, early)
     np.testing.assert_array_equal(whole[:, 1], np.arange(2500))  # every row finished once, in order
     assert groups == early_groups == 3
