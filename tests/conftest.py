@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
 
+from cueing.mpc.controller import MpcCueing
 from cueing.mpc.solvers import QPSolution, QPSolver, QPStatus
 
 # Property tests run closed loops on the real plant (0.3 s an example). "ci" (the default)
@@ -80,3 +81,26 @@ class FaultySolver:
 def faulty_solver():
     """The :class:`FaultySolver` class."""
     return FaultySolver
+
+
+class PlainMpc(MpcCueing):
+    """The MPC through the plain, step-by-step formulation: the oracle of its two composed products.
+
+    The QP's vectors from Wang's augmented state by :meth:`CondensedQP.linear_term` and
+    :meth:`CondensedQP.row_bounds`; the command and the next model state read from the prediction
+    at the first step, as the fallback reads it later (``_follow_plan``).
+    """
+
+    def _qp_vectors(self, reference):
+        lin, x, u_prev = self._lin, self._x, self._u_prev
+        x_aug = np.concatenate([lin.back_state @ x + lin.back_input @ u_prev, lin.model.c @ x + lin.model.d @ u_prev])
+        return (self.qp.linear_term(x_aug, u_prev, reference), *self.qp.row_bounds(x_aug, u_prev))
+
+    def _advance(self):
+        return self._follow_plan(0)
+
+
+@pytest.fixture(scope="session")
+def plain_mpc():
+    """The :class:`PlainMpc` class."""
+    return PlainMpc

@@ -44,15 +44,13 @@ TOLERANCE = 1e-6
 """Excess (a fraction of the limit) below which a limit counts as kept."""
 
 
-def default_controller(composed: bool = True) -> MpcCueing:
-    """The default MPC with DAQP on the workspace a default run gives it (the eye, inside the envelope).
-
-    ``composed=False`` runs the plain, step-by-step formulation (see :class:`MpcCueing`).
-    """
+def default_controller(kind: type[MpcCueing] = MpcCueing) -> MpcCueing:
+    """The default MPC with DAQP on the workspace a default run gives it (the eye, inside the envelope);
+    ``kind`` another class of the same constructor (the tests' plain formulation)."""
     plant, envelope = PlatformPlant(PlantConfig()), EnvelopeConfig()
     eye = ReferencePoint(plant.design.geometry.eye)
     workspace = eye.workspace(envelope.limits(plant.limits), envelope.strokes(plant.design.stroke_limit()))
-    return MpcCueing(MpcConfig(), workspace, DaqpActiveSet(), composed=composed)
+    return kind(MpcConfig(), workspace, DaqpActiveSet())
 
 
 def plan_fractions(mpc: MpcCueing) -> dict[str, np.ndarray]:

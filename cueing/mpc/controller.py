@@ -50,9 +50,7 @@ from cueing.mpc.prediction import Prediction, build_prediction, move_steps
 from cueing.mpc.qp import CondensedQP, QPBounds
 from cueing.mpc.solvers import BACKENDS, PiqpDense, QPSolution, QPSolver, QPStatus, resolve_backend
 from cueing.perception_model import (
-    ANGLES,
     KINEMATIC_STATES,
-    POSITIONS,
     VELOCITIES,
     PerceptionModel,
     build_perception_model,
@@ -106,8 +104,7 @@ class _Linearisation:
     back_input: np.ndarray
     augment: np.ndarray
     vectors: np.ndarray
-    command_z: np.ndarray
-    command_m: np.ndarray
+    advance: np.ndarray
     propagate: np.ndarray
 
 
@@ -123,21 +120,21 @@ class MpcCueing:
         controller plans for (its poses in and out are that point's).
     solver : QPSolver, optional
         QP backend; PIQP dense by default.
-    composed : bool
-        Build the QP vectors with one matrix product from the model state: the state
-        augmentation, the linear term, the row bounds and the command are composed into
-        constant matrices at construction (default). False runs the plain, step-by-step
-        formulation of :mod:`cueing.mpc.prediction` and :mod:`cueing.mpc.qp`, which is
-        kept to verify the composed one (same trace within solver tolerance).
+
+    Notes
+    -----
+    A step is two matrix products, composed at construction from the model, the prediction and
+    the QP (:meth:`_linearise`): the QP's vectors from ``[x; u(k-1); r; 1]`` (Wang's augmented
+    state, the linear term and the row bounds at once), and after the solve the command and the
+    next model state from ``[x; u(k-1); moves; last pose; last pose rate]``. The plain, step-by-step
+    formulation (:meth:`CondensedQP.linear_term`, :meth:`CondensedQP.row_bounds`, the prediction
+    read at the first step) is the tests' oracle for both.
     """
 
-    def __init__(
-        self, config: MpcConfig, workspace: ReferenceWorkspace, solver: QPSolver | None = None, *, composed: bool = True
-    ) -> None:
+    def __init__(self, config: MpcConfig, workspace: ReferenceWorkspace, solver: QPSolver | None = None) -> None:
         self.config = config
         self.bounds = qp_bounds(config, workspace)
         self._moves = move_steps(config.prediction_horizon, config.control_moves, config.move_spacing)
-        self._composed = composed
         self._bin_width = None if config.yaw_bin_deg is None else math.radians(config.yaw_bin_deg)
         self._bin = 0
         self._lin = self._linearise(0.0)
@@ -181,21 +178,25 @@ class MpcCueing:
         vectors[:nd, nz:-1] = -gain
         vectors[nd : qp.n, -1] = qp.slack_cost
         vectors[qp.n :, :nz] = to_offset
-        pose_rows = np.r_[np.arange(POSITIONS.start, POSITIONS.stop), np.arange(ANGLES.start, ANGLES.stop)]
-        first = np.vstack([pred.free[0][pose_rows], pred.free[0][VELOCITIES]]) @ augment  # y(k+1) rows
-        command_z = np.zeros((18, nx + 6))  # pose (6), pose rate (6), u(k) (6)
-        command_z[:9] = first
-        command_z[9:12, nx + 3 :] = np.eye(3)  # angular rates: u(k-1) + moves
-        command_z[12:, nx:] = np.eye(6)  # u(k) = u(k-1) + moves
-        command_m = np.zeros((18, nd))
-        command_m[:6] = pred.forced[0][pose_rows]
-        command_m[6:9] = pred.forced[0][VELOCITIES]
-        command_m[9:12] = pred.inputs[0][3:]
-        command_m[12:] = pred.inputs[0]
+        # the command and the next state: [pose; rate; x(k+1); u(k)] = advance @ [z; moves; last pose; last rate]
+        # (rate: the translational velocities of y(k+1) and u(k)'s angular rates; pose: the trapezoidal
+        # integral of the rates from the last command; x(k+1) = A x + B u(k); u(k) = u(k-1) + the first move)
+        half = 0.5 * config.control_period_s
+        rate = np.hstack([np.vstack([pred.free[0][VELOCITIES] @ augment, np.eye(3, nx + 6, nx + 3)]),
+                          np.vstack([pred.forced[0][VELOCITIES], pred.inputs[0][3:]])])
+        u_now = np.hstack([np.eye(6, nx + 6, nx), pred.inputs[0]])
+        x_next = model.b @ u_now
+        x_next[:, :nx] += model.a
+        advance = np.zeros((12 + nx + 6, nx + 6 + nd + 12))
+        advance[:6, :-12] = half * rate
+        advance[:6, -12:] = np.hstack([np.eye(6), half * np.eye(6)])
+        advance[6:12, :-12] = rate
+        advance[12 : 12 + nx, :-12] = x_next
+        advance[12 + nx :, :-12] = u_now
         return _Linearisation(
             yaw, model, pred, qp, back_state, back_input, augment,
             vectors=vectors,
-            command_z=command_z, command_m=command_m,
+            advance=advance,
             propagate=np.hstack([model.a, model.b]),  # x(k+1) = [A B] [x; u(k)]
         )
 
@@ -279,7 +280,7 @@ class MpcCueing:
         """
         if self._plan is None:
             return None
-        lin, z, moves = self._plan
+        lin, z, moves = self._planned()
         return lin.augment @ z, z[lin.model.n_states :].copy(), moves.copy()
 
     def reset(self, feedback: PlatformFeedback) -> None:
@@ -295,10 +296,10 @@ class MpcCueing:
         self._x[self._kin] = self._kinematic_state(feedback)
         self._commanded = np.tile(self._x[self._kin], (self._delay + 1, 1))  # ring: k-L .. k
         self._oldest = 0
-        self._plan: tuple[_Linearisation, np.ndarray, np.ndarray] | None = None  # linearisation, z, moves
+        # the last good plan: its linearisation and [z; moves; last pose; last rate] (advance's input)
+        self._plan: tuple[_Linearisation, np.ndarray] | None = None
         self._plan_age = 0
-        self._last_pose = feedback.pose.copy()
-        self._last_rate = feedback.pose_rate.copy()
+        self._last_command = np.concatenate((feedback.pose, feedback.pose_rate))  # pose, pose rate (12,)
         self.last_solution = None
 
     @staticmethod
@@ -326,11 +327,6 @@ class MpcCueing:
         self._x[self._kin] += correction
         self._commanded += correction  # the history moves with the model
 
-    def augmented_state(self, x: np.ndarray) -> np.ndarray:
-        """Wang's augmented state ``[dx(k); y(k)]`` for the model state ``x``."""
-        dx = self._lin.back_state @ x + self._lin.back_input @ self._u_prev
-        return np.concatenate([dx, self.model.c @ x + self.model.d @ self._u_prev])
-
     def make_step(self, reference: CueReference, feedback: PlatformFeedback) -> CueCommand:
         """One control period: solve the QP and return the pose setpoint.
 
@@ -349,15 +345,7 @@ class MpcCueing:
         """
         self.observe(feedback)
         self._follow_yaw()
-        ref = self._reference(reference)
-        z, x = self._state, self._x
-        if self._composed:
-            self._reference_slot[...] = ref  # a held (6,) reference fills the preview's rows alike
-            f, lower, upper = self._composed_vectors()
-        else:
-            x_aug = self.augmented_state(x)
-            f = self.qp.linear_term(x_aug, self._u_prev, ref)
-            lower, upper = self.qp.row_bounds(x_aug, self._u_prev)
+        f, lower, upper = self._qp_vectors(self._reference(reference))
         solution = self.solver.solve(f, lower, upper)
         self.last_solution = solution
         budget = self.config.time_budget_s
@@ -366,30 +354,28 @@ class MpcCueing:
             and math.isfinite(float(solution.x.sum()))  # a nan or inf anywhere makes the sum one
             and (budget is None or solution.solve_time_s <= budget)
         )
-        if ok:
-            self._plan = (self._lin, z.copy(), solution.x[: self.qp.n_moves])  # the solver returns a fresh x
-            self._plan_age = 0
-            status = StepStatus.OK
+        if ok:  # fresh (the solver returns a fresh x): the plan keeps it
+            plan = np.concatenate((self._state, solution.x[: self.qp.n_moves], self._last_command))
+            self._plan, self._plan_age = (self._lin, plan), 0
+            out, status = self._advance(), StepStatus.OK
         else:
             self._plan_age += 1
-            status = StepStatus.FALLBACK
-        pose, rate, u_now = self._from_plan(self._plan_age)
-        if pose is None:
+            out, status = self._follow_plan(self._plan_age), StepStatus.FALLBACK
+        if out is None:  # no plan left: hold the last pose; the model stands still there
             status = StepStatus.HOLD
-            pose, rate, u_now = self._last_pose.copy(), np.zeros(6), np.zeros(6)
-        else:  # the trapezoidal integral of the rates (item 4 of the module docstring)
-            pose = self._last_pose + (0.5 * self.config.control_period_s) * (self._last_rate + rate)
-        self._last_pose, self._last_rate = pose, rate
-        self._u_prev[:] = u_now
-        x[:] = self._lin.propagate @ z  # the model, driven by what was applied: z = [x; u(k)] now
-        if status == StepStatus.HOLD:  # the command stands still: so does the model
-            x[self._kin] = self._kinematic_state(PlatformFeedback(pose, rate))
-        self._commanded[self._oldest] = x[self._kin]
+            out = np.concatenate((self._last_command[:6], np.zeros(6), self._lin.propagate[:, : self.model.n_states]
+                                  @ self._x, np.zeros(6)))
+        self._state[:] = out[12:]  # x(k+1), u(k): the model driven by what was applied
+        self._last_command = command = out[:12]
+        if status == StepStatus.HOLD:
+            self._x[self._kin] = self._kinematic_state(PlatformFeedback(command[:6], command[6:]))
+        self._commanded[self._oldest] = self._x[self._kin]
         self._oldest = (self._oldest + 1) % len(self._commanded)
-        return CueCommand(pose, rate, status, solution.solve_time_s, solution.iterations)
+        return CueCommand(command[:6], command[6:], status, solution.solve_time_s, solution.iterations)
 
-    def _composed_vectors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _qp_vectors(self, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """f and the row bounds with one matrix product on ``[z; r; 1]`` (see :meth:`_linearise`)."""
+        self._reference_slot[...] = reference  # a held (6,) reference fills the preview's rows alike
         qp = self._lin.qp
         w = np.matmul(self._lin.vectors, self._products, out=self._vectors)
         offset = w[qp.n :]
@@ -397,24 +383,28 @@ class MpcCueing:
         np.subtract(qp.upper_limit, offset, out=self._upper)
         return w[: qp.n], self._lower, self._upper
 
-    def _from_plan(self, age: int) -> tuple[np.ndarray | None, np.ndarray, np.ndarray]:
-        """Pose, pose rate and current input from the last good plan, ``age`` steps later."""
-        if self._plan is None:
-            return None, np.zeros(6), np.zeros(6)
-        j = 1 + age
-        if j > self.prediction.horizon:
-            return None, np.zeros(6), np.zeros(6)
-        lin, z, moves = self._plan
-        if self._composed and age == 0:
-            out = lin.command_z @ z
-            out += lin.command_m @ moves
-            return out[:6], out[6:12], out[12:]
+    def _planned(self) -> tuple[_Linearisation, np.ndarray, np.ndarray]:
+        """The last good plan: its linearisation, ``z = [x; u(k-1)]`` it was made from, and its moves."""
+        lin, plan = self._plan
+        nz = lin.model.n_states + 6
+        return lin, plan[:nz], plan[nz : nz + lin.qp.n_moves]
+
+    def _advance(self) -> np.ndarray:
+        """``[pose; rate; x(k+1); u(k)]`` of the plan just solved: one product (see :meth:`_linearise`)."""
+        lin, plan = self._plan
+        return lin.advance @ plan
+
+    def _follow_plan(self, age: int) -> np.ndarray | None:
+        """``[pose; rate; x(k+1); u(k)]`` from the last good plan ``age`` steps after it was made
+        (the fallback), or None when it is used up; ``age = 0`` gives what :meth:`_advance` gives."""
+        if self._plan is None or 1 + age > self.prediction.horizon:
+            return None
+        lin, z, moves = self._planned()
         pred = lin.prediction
         u_prev = z[lin.model.n_states :]
-        x_aug = lin.augment @ z
-        y = pred.free[j - 1] @ x_aug + pred.forced[j - 1] @ moves
-        u_cmd = u_prev + pred.inputs[j - 1] @ moves  # input during the period ending at j
+        velocity = pred.free[age][VELOCITIES] @ (lin.augment @ z) + pred.forced[age][VELOCITIES] @ moves
+        rate = np.concatenate([velocity, u_prev[3:] + pred.inputs[age][3:] @ moves])  # the period ending at k+1
         u_now = u_prev + pred.inputs[age] @ moves
-        pose = np.concatenate([y[POSITIONS], y[ANGLES]])
-        rate = np.concatenate([y[VELOCITIES], u_cmd[3:]])
-        return pose, rate, u_now
+        pose = self._last_command[:6] + (0.5 * self.config.control_period_s) * (self._last_command[6:] + rate)
+        x_next = self._lin.propagate @ np.concatenate([self._x, u_now])
+        return np.concatenate([pose, rate, x_next, u_now])

@@ -117,16 +117,22 @@ def test_states_beyond_the_mpc_limits_on_opposite_sides_are_solved(pose, velocit
 
 
 @lru_cache(maxsize=1)
-def plain_controller():
-    """The default MPC through the plain, step-by-step formulation (``composed=False``)."""
-    return default_controller(composed=False)
+def plain_controller(kind):
+    """The default MPC through the plain, step-by-step formulation (``tests/conftest.py``)."""
+    return default_controller(kind)
 
 
-@given(state=measured_states(), reference=references)
-def test_the_composed_step_solves_the_plain_formulations_qp(state, reference):
-    solutions = []
-    for mpc in (controller(), plain_controller()):
+@given(state=measured_states(), reference=references, previous=references)
+def test_the_composed_step_solves_the_plain_formulations_qp_and_commands_the_same(
+    state, reference, previous, plain_mpc
+):
+    solutions, commands = [], []
+    for mpc in (controller(), plain_controller(plain_mpc)):
         mpc.reset(state)
-        assert mpc.make_step(CueReference(REST_STIMULUS, reference), state).status == StepStatus.OK
+        mpc.make_step(CueReference(REST_STIMULUS, previous), state)  # a second step: u(k-1) is not zero
+        command = mpc.make_step(CueReference(REST_STIMULUS, reference), state)
+        assert command.status == StepStatus.OK
         solutions.append(mpc.last_solution.x)
+        commands.append(np.concatenate([command.pose, command.pose_rate, mpc.last_input]))
     np.testing.assert_allclose(solutions[0], solutions[1], atol=1e-8)
+    np.testing.assert_allclose(commands[0], commands[1], atol=1e-9)

@@ -57,21 +57,21 @@ def test_the_dumped_qps_reload_and_their_solutions_satisfy_their_constraints(rec
 
 @dataclass(frozen=True)
 class _Mpc:
-    """The scenario's MPC, composed or plain (an algorithm specification for build_loop)."""
+    """The scenario's MPC of a given class (an algorithm specification for build_loop)."""
 
     spec: AlgorithmSpec
-    composed: bool
+    kind: type[MpcCueing]
 
     def build(self, workspace, period_s):
         solver = BACKENDS[resolve_backend(self.spec.config.backend)]()
-        return MpcCueing(self.spec.config, workspace, solver, composed=self.composed)
+        return self.kind(self.spec.config, workspace, solver)
 
 
-def test_the_composed_step_gives_the_plain_closed_loop_trace(tmp_path):
+def test_the_composed_step_gives_the_plain_closed_loop_trace(tmp_path, plain_mpc):
     scenario = load_scenario("lap", ["duration_s=15", "output.record=false"])
     traces = {}
-    for composed in (True, False):
-        result = run_scenario(scenario, tmp_path / str(composed), algorithm=_Mpc(scenario.algorithm, composed))
+    for composed, kind in ((True, MpcCueing), (False, plain_mpc)):
+        result = run_scenario(scenario, tmp_path / str(composed), algorithm=_Mpc(scenario.algorithm, kind))
         traces[composed] = pq.read_table(result.trace_path)
     for name in traces[True].column_names:
         if name in ("solve_time_s", "solver_iterations"):
