@@ -210,19 +210,20 @@ class ClosedLoop:
         self.algorithm.reset(self.feedback(state))
         if self.envelope is not None:
             self.envelope.reset(state.pose)
+        self._preview_steps = self.algorithm.preview_steps
         self._k = 0
 
     def step(self) -> StepRecord:
         """Run one control step; return its record (``record.state``: the step's start)."""
         clock = time.perf_counter
-        k, state, envelope, algorithm = self._k, self.state, self.envelope, self.algorithm
+        k, state, envelope, targets = self._k, self.state, self.envelope, self.targets
         t0 = clock()
-        ended = self.targets.ended(k)
+        ended = targets.ended(k)
         if ended is not None and envelope is not None:
             envelope.trip(ended)
-        reference = self.targets.reference(k, algorithm.preview_steps)
+        reference = targets.reference(k, self._preview_steps)
         t1 = clock()
-        command = algorithm.make_step(reference, self.feedback(state))
+        command = self.algorithm.make_step(reference, self.feedback(state))
         t2 = clock()
         pose, pose_rate = self.reference_point.to_dof(command.pose, command.pose_rate)
         if envelope is None:
@@ -236,7 +237,7 @@ class ClosedLoop:
         t5 = clock()
         self._k = k + 1
         timing = StepTiming(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)
-        vehicle = self.targets.vehicle_stimulus(k)
+        vehicle = targets.vehicle_stimulus(k)
         return StepRecord(k, k * self.control_period_s, vehicle, reference, state, command, setpoint, clamp, timing)
 
 
