@@ -115,7 +115,7 @@ class CondensedQP:
         Limits to enforce.
     slack_weight : float
         rho, the exact (L1) penalty on each slack (a fraction of the limits) [-].
-    period_s : float
+    control_period_s : float
         Control period (turns moves into angular accelerations) [s].
 
     Attributes
@@ -128,7 +128,12 @@ class CondensedQP:
     """
 
     def __init__(
-        self, prediction: Prediction, weights: MpcWeights, bounds: QPBounds, slack_weight: float, period_s: float
+        self,
+        prediction: Prediction,
+        weights: MpcWeights,
+        bounds: QPBounds,
+        slack_weight: float,
+        control_period_s: float,
     ) -> None:
         self.prediction = prediction
         self.bounds = bounds
@@ -181,7 +186,7 @@ class CondensedQP:
         seg_length = dict(zip(moves, np.diff(np.append(moves, np_)), strict=True))
         rows = pose_rows[curved]
         for m in self.bezier_moves:
-            end, duration = m + seg_length[m], seg_length[m] * period_s
+            end, duration = m + seg_length[m], seg_length[m] * control_period_s
             forced_m = prediction.forced[m - 1] if m > 0 else np.zeros((ny, nd))  # y(k) is the measured output
             free_m = prediction.free[m - 1] if m > 0 else prediction.c_aug
             for at_start, at_rate, at_end in HULL_POINTS:  # a q(m) + b T q'(m) + c q(end)
@@ -215,7 +220,7 @@ class CondensedQP:
             at_move = prediction.inputs[m]  # u(k+m) = u_prev + at_move @ dU
             rot_move = np.zeros((3, nd))
             rot_move[:, i * nu + 3 : i * nu + 6] = np.eye(3)
-            blocks += [acc_a @ at_move[:3] + (acc_alpha / period_s) @ rot_move, at_move[3:]]
+            blocks += [acc_a @ at_move[:3] + (acc_alpha / control_period_s) @ rot_move, at_move[3:]]
             limits += [bounds.acceleration_limit, bounds.rate_limit]
             offsets += [np.hstack([acc_a, np.zeros((n_acc, 3))]), np.hstack([np.zeros((3, 3)), np.eye(3)])]
             if seg_length[m] > 1:  # held periods: alpha = 0

@@ -231,7 +231,7 @@ def _live_section(
     wall_s: float,
     cpu_s: float,
     thread_cpu_s: float,
-    period_s: float,
+    control_period_s: float,
 ) -> dict:
     counters: FeedCounters = receiver.counters
     host, port = receiver.address
@@ -240,7 +240,7 @@ def _live_section(
         "listen": f"{host}:{port}",
         "config": asdict(config),
         "filter": {"type": "2nd-order Butterworth low-pass, causal", "cutoff_hz": config.cutoff_hz,
-                   "delay_s": filter_delay_s(config.cutoff_hz, period_s)},
+                   "delay_s": filter_delay_s(config.cutoff_hz, control_period_s)},
         "counters": {**asdict(counters), "total_dropped": counters.total_dropped},
         "timing": timing.summary(),
         "cpu": {"wall_s": wall_s, "process_cpu_s": cpu_s, "loop_thread_cpu_s": thread_cpu_s,

@@ -60,40 +60,45 @@ class ChannelFalseCues:
     missing: CueEvents
 
 
-def channel_false_cues(target: np.ndarray, platform: np.ndarray, threshold: float, period_s: float) -> ChannelFalseCues:
+def channel_false_cues(
+    target: np.ndarray, platform: np.ndarray, threshold: float, control_period_s: float
+) -> ChannelFalseCues:
     """The false cues of one channel from its perceived target and platform signals (n,)."""
     felt_target, felt_platform = np.abs(target) > threshold, np.abs(platform) > threshold
     wrong = felt_platform & (platform * target < 0)
     return ChannelFalseCues(
         threshold=float(threshold),
-        wrong_sign=CueEvents(*_events(wrong, period_s)),
-        spurious=CueEvents(*_events(felt_platform & ~felt_target, period_s)),
-        missing=CueEvents(*_events(felt_target & ~felt_platform, period_s)),
+        wrong_sign=CueEvents(*_events(wrong, control_period_s)),
+        spurious=CueEvents(*_events(felt_platform & ~felt_target, control_period_s)),
+        missing=CueEvents(*_events(felt_target & ~felt_platform, control_period_s)),
     )
 
 
 def false_cue_metrics(
-    column: Callable[[str], np.ndarray], period_s: float, thresholds: PerceptionThresholds = DEFAULT_THRESHOLDS
+    column: Callable[[str], np.ndarray], control_period_s: float, thresholds: PerceptionThresholds = DEFAULT_THRESHOLDS
 ) -> dict[str, ChannelFalseCues]:
     """False cues per channel from a run's trace columns (``target_perceived_*``, ``platform_perceived_*``)."""
     return {
-        c: channel_false_cues(column(f"target_perceived_{c}"), column(f"platform_perceived_{c}"), th, period_s)
+        c: channel_false_cues(column(f"target_perceived_{c}"), column(f"platform_perceived_{c}"), th, control_period_s)
         for c, th in zip(CHANNELS, thresholds.channels, strict=True)
     }
 
 
 def second_model_metrics(
-    column: Callable[[str], np.ndarray], period_s: float, params: VestibularParameters = REID_NAHON
+    column: Callable[[str], np.ndarray], control_period_s: float, params: VestibularParameters = REID_NAHON
 ) -> dict[str, ChannelMetrics]:
     """Per-channel RMSE, correlation and lag of the perceived platform against the perceived target,
     both perceived with ``params`` from the trace's stimulus columns."""
     if len(column("time_s")) < 2:
         return {c: ChannelMetrics(0.0, 0.0, 0.0) for c in CHANNELS}
-    target = perceive(np.column_stack([column(f"target_{c}") for c in CHANNELS]), period_s, params)
-    platform = perceive(np.column_stack([column(f"platform_{c}") for c in CHANNELS]), period_s, params)
+    target = perceive(np.column_stack([column(f"target_{c}") for c in CHANNELS]), control_period_s, params)
+    platform = perceive(np.column_stack([column(f"platform_{c}") for c in CHANNELS]), control_period_s, params)
     return {
-        c: ChannelMetrics(float(np.sqrt(np.mean((platform[:, i] - target[:, i]) ** 2))),
-                          correlation(target[:, i], platform[:, i]), peak_lag(target[:, i], platform[:, i], period_s))
+        c: ChannelMetrics(
+            float(np.sqrt(np.mean((platform[:, i] - target[:, i]) ** 2))),
+            correlation(target[:, i], platform[:, i]),
+            peak_lag(target[:, i], platform[:, i], control_period_s),
+        )
         for i, c in enumerate(CHANNELS)
     }
 

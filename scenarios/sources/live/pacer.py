@@ -61,7 +61,7 @@ class Pacer:
 
     Parameters
     ----------
-    period_s : float
+    control_period_s : float
         Control period [s].
     late_s : float
         A step starting later than this after its slot is late [s].
@@ -73,15 +73,16 @@ class Pacer:
 
     def __init__(
         self,
-        period_s: float,
+        control_period_s: float,
         late_s: float = 1e-3,
         spin_s: float = 0.0,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
-        if not (math.isfinite(period_s) and period_s > 0) or late_s < 0 or not 0 <= spin_s < period_s:
-            raise ValueError("the pacer needs period_s > 0, late_s >= 0 and 0 <= spin_s < period_s")
-        self.period_s = period_s
+        period = control_period_s
+        if not (math.isfinite(period) and period > 0) or late_s < 0 or not 0 <= spin_s < period:
+            raise ValueError("the pacer needs control_period_s > 0, late_s >= 0 and 0 <= spin_s < control_period_s")
+        self.control_period_s = control_period_s
         self.late_s = late_s
         self.spin_s = spin_s
         self._clock = clock
@@ -110,7 +111,7 @@ class Pacer:
         """
         if self._t0 is None:
             self.start()
-        clock, period = self._clock, self.period_s
+        clock, period = self._clock, self.control_period_s
         now = clock()
         slot_time = self._t0 + self._slot * period
         if now - slot_time >= period:  # overran a whole period: no catching up, the next slot ahead

@@ -89,16 +89,16 @@ PARK_REASON = "live feed parked"
 """How every park reason starts (the envelope's fault then is a park, released when fresh packets come)."""
 
 
-def live_filter(cutoff_hz: float, period_s: float) -> tuple[np.ndarray, np.ndarray]:
+def live_filter(cutoff_hz: float, control_period_s: float) -> tuple[np.ndarray, np.ndarray]:
     """The causal low-pass of the live feed: 2nd-order Butterworth, numerator and denominator."""
-    return signal.butter(2, cutoff_hz, fs=1.0 / period_s)
+    return signal.butter(2, cutoff_hz, fs=1.0 / control_period_s)
 
 
-def filter_delay_s(cutoff_hz: float, period_s: float) -> float:
+def filter_delay_s(cutoff_hz: float, control_period_s: float) -> float:
     """Group delay at 0 Hz of :func:`live_filter` [s] (about ``sqrt(2) / (2 pi f_c)``)."""
-    b, a = live_filter(cutoff_hz, period_s)
-    _, delay = signal.group_delay((b, a), w=[1e-6], fs=1.0 / period_s)
-    return float(delay[0]) * period_s
+    b, a = live_filter(cutoff_hz, control_period_s)
+    _, delay = signal.group_delay((b, a), w=[1e-6], fs=1.0 / control_period_s)
+    return float(delay[0]) * control_period_s
 
 
 class FeedState(enum.IntEnum):
@@ -157,7 +157,7 @@ class LiveTarget:
     ----------
     config : LiveConfig
         Staleness, fade and filter settings.
-    period_s : float
+    control_period_s : float
         Control period [s].
     scaling : CueScaling
         Vehicle-to-target scaling (the scenario's).
@@ -168,19 +168,19 @@ class LiveTarget:
     def __init__(
         self,
         config: LiveConfig,
-        period_s: float,
+        control_period_s: float,
         scaling: CueScaling,
         vestibular: VestibularParameters = VestibularParameters(),
     ) -> None:
-        if config.cutoff_hz >= 0.5 / period_s:
-            nyquist = 0.5 / period_s
+        if config.cutoff_hz >= 0.5 / control_period_s:
+            nyquist = 0.5 / control_period_s
             raise InputError(f"live.cutoff_hz ({config.cutoff_hz}) must be below the Nyquist frequency {nyquist} Hz")
         self.config = config
-        self.period_s = period_s
+        self.control_period_s = control_period_s
         self.scaling = scaling
-        self._filter = FilterBank([live_filter(config.cutoff_hz, period_s)] * len(REST_STIMULUS))
+        self._filter = FilterBank([live_filter(config.cutoff_hz, control_period_s)] * len(REST_STIMULUS))
         self._filter.start(np.zeros(len(REST_STIMULUS)))  # the steady state of rest
-        self._perception = StreamingPerception(period_s, vestibular)
+        self._perception = StreamingPerception(control_period_s, vestibular)
         self._hold = _Hold()
         self._w = 0.0
         self._parked: str | None = None
@@ -236,10 +236,10 @@ class LiveTarget:
         elif state is FeedState.PARKED and self._parked is None:
             self._parked = f"{PARK_REASON}: {self.park_reason(now)}"
         if state is FeedState.LIVE:
-            self._w = min(1.0, self._w + self.period_s / cfg.engage_s)
+            self._w = min(1.0, self._w + self.control_period_s / cfg.engage_s)
         else:  # fall to 0 by park_after_s; at once when already past it
             remaining = cfg.park_after_s - age if math.isfinite(age) else 0.0
-            self._w = self._w * max(0.0, 1.0 - self.period_s / remaining) if remaining > 0 else 0.0
+            self._w = self._w * max(0.0, 1.0 - self.control_period_s / remaining) if remaining > 0 else 0.0
         filtered = self._filter.step(hold.stimulus - REST_STIMULUS)
         s = self._w * self._w * (3.0 - 2.0 * self._w)
         target = self.scaling.apply((REST_STIMULUS + s * filtered)[None, :])[0]

@@ -62,7 +62,7 @@ class _Mpc:
     spec: AlgorithmSpec
     kind: type[MpcCueing]
 
-    def build(self, workspace, period_s):
+    def build(self, workspace, control_period_s):
         solver = BACKENDS[resolve_backend(self.spec.config.backend)]()
         return self.kind(self.spec.config, workspace, solver)
 
