@@ -160,6 +160,11 @@ class RigKinematics:
         n = self._neutral
         return a - n[0], b - n[1], c - n[2]
 
+    def leg_states(self, z: float, roll: float, pitch: float) -> list[tuple[float, float, float, float]]:
+        """Per jack: pin-to-pin length [m] and its derivatives by z [m/m], roll and pitch [m/rad], as
+        plain floats (the rows of :meth:`evaluate`'s Jacobian; the plant's fast path)."""
+        return self._legs(z, roll, pitch, derivatives=True)
+
     def jack_states(self, z: float, roll: float, pitch: float) -> tuple[tuple[float, float, float, float], ...]:
         """Per jack: extension [m] and its derivatives by z [m/m], roll and pitch [m/rad], as floats."""
         (l0, z0, r0, p0), (l1, z1, r1, p1), (l2, z2, r2, p2) = self._legs(z, roll, pitch, derivatives=True)
@@ -225,15 +230,31 @@ class RigKinematics:
             3-tuples of floats [m/m, rad/m].
         """
         (a, b, c), (d, e, f), (g, h, i) = jacobian[3:, 2:5].tolist()
+        inverse = RigKinematics.block_inverse(a, b, c, d, e, f, g, h, i)
+        return inverse[0:3], inverse[3:6], inverse[6:9]
+
+    @staticmethod
+    def block_inverse(
+        a: float, b: float, c: float, d: float, e: float, f: float, g: float, h: float, i: float
+    ) -> tuple[float, ...]:
+        """Inverse of the 3 x 3 matrix ``[[a, b, c], [d, e, f], [g, h, i]]`` (the jack block of the
+        Jacobian, its rows the derivatives of :meth:`leg_states`) by cofactors, row by row as a
+        9-tuple of floats.
+
+        Raises
+        ------
+        ValueError
+            If the matrix is singular (``|det| <= 1e-12``).
+        """
         cofactor = (e * i - f * h, f * g - d * i, d * h - e * g)
         det = a * cofactor[0] + b * cofactor[1] + c * cofactor[2]
         if not abs(det) > 1e-12:
             raise ValueError("the jack Jacobian is singular")
         k = 1.0 / det
         return (
-            (k * cofactor[0], k * (c * h - b * i), k * (b * f - c * e)),
-            (k * cofactor[1], k * (a * i - c * g), k * (c * d - a * f)),
-            (k * cofactor[2], k * (b * g - a * h), k * (a * e - b * d)),
+            k * cofactor[0], k * (c * h - b * i), k * (b * f - c * e),
+            k * cofactor[1], k * (a * i - c * g), k * (c * d - a * f),
+            k * cofactor[2], k * (b * g - a * h), k * (a * e - b * d),
         )
 
     @staticmethod

@@ -160,21 +160,35 @@ class PlatformPlant:
         )
         self._kp = model.actuator_gainprm[self._actuators, 0].copy()
         self._kv = -model.actuator_biasprm[self._actuators, 2]
-        self._mass = np.zeros((model.nv, model.nv))
-        self._joint_order = np.argsort(self._qpos)  # qpos = pose[_joint_order]
-        # J^-1 with its rows in the joints' order, built in place: the frame (surge, sway, yaw) and
-        # the rows of z, roll and pitch
-        self._joint_inverse_frame = _INVERSE_FRAME[self._joint_order]
-        self._jack_rows = tuple(int(self._qpos[dof]) for dof in (2, 3, 4))
         self._compliance = 1.0 / self._kp
         self._damping = self._kv * self._compliance  # kv / kp [s]
         self._reference_data = mujoco.MjData(model)  # the rig at the setpoint (feedforward)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
-        self._stacked_knots = np.zeros((13, len(ACTUATORS)))
+        # the stacked knots: rows 0 to 3 the knots (q0, v0, q1, v1) of the period's curve (rows 2 and
+        # 3 hold the last target and rate between periods: the next curve starts from them), rows 4 to
+        # 12 the feedforward folded into them (see _feedforward)
+        self._knots = np.zeros((13, len(ACTUATORS)))
+        self._feedforward_work = self._feedforward_buffers()
         self._sensor_flag = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-        self._last_target = np.zeros(len(ACTUATORS))
-        self._last_rate = np.zeros(len(ACTUATORS))
         self._late_write = self._history_layout(config)
+
+    def _feedforward_buffers(self) -> tuple:
+        """The arrays :meth:`_feedforward` works in, made once: it runs every period, and reusing
+        them (and views fetched once: an MjData attribute makes a new array at every access) saves
+        more than the arithmetic costs."""
+        ref, knots, nv = self._reference_data, self._knots, self.model.nv
+        joint_order = np.argsort(self._qpos)  # qpos = pose[joint_order]
+        # J^-1 with its rows in the joints' order: the frame (surge, sway, yaw) stands, the jack block
+        # (rows z, roll, pitch; the jacks' columns) is rewritten in place through a flat view
+        inverse = _INVERSE_FRAME[joint_order].copy()
+        jack_block = np.array([6 * int(self._qpos[dof]) + column for dof in (2, 3, 4) for column in (3, 4, 5)])
+        scaled = np.empty_like(inverse)  # J^-1 with its columns over kp
+        return (
+            joint_order, inverse, inverse.T, inverse.reshape(-1), jack_block, scaled, scaled.T,
+            np.zeros((nv, nv)), np.empty((nv, nv)), np.empty((nv, nv)), np.empty(nv),
+            ref.qpos, ref.qvel, ref.qfrc_bias, ref.qfrc_gravcomp,
+            knots[:4], knots[3], knots[4:8], knots[8:12], knots[12],
+        )
 
     def _history_layout(self, config: PlantConfig) -> tuple[int, np.ndarray] | None:
         """Where the servo targets of a period sit in MuJoCo's delay lines, when they can be
@@ -211,9 +225,8 @@ class PlatformPlant:
             if samples:  # the delay line starts full of the neutral setpoint
                 mujoco.mj_initCtrlHistory(model, data, actuator, None, np.full((samples, 1), data.ctrl[actuator]))
         mujoco.mj_forward(model, data)
-        self._last_target = self.data.ctrl[self._actuators].copy()
-        self._last_rate = np.zeros(len(ACTUATORS))
-        self._targets[:] = self._last_target
+        self._knots[2] = self._targets[:] = data.ctrl[self._actuators]  # the last target; the last rate 0
+        self._knots[3] = 0.0
         return self.state
 
     def command(self, pose: np.ndarray, pose_rate: np.ndarray | None = None) -> ClampReport:
@@ -234,39 +247,52 @@ class PlatformPlant:
             target to the servos silently).
         """
         pose = np.asarray(pose, dtype=float)
-        target, jacobian = self.kinematics.evaluate(pose) if pose.shape == (6,) else (None, None)
-        clamped = not (target is not None and self.workspace.contains(pose.tolist(), target[3:].tolist()))
+        kinematics = self.kinematics
+        # plain floats: the legs, the workspace test and the Jacobian's rows are scalar arithmetic
+        values = pose.tolist() if pose.shape == (6,) else None
+        legs = None if values is None else kinematics.leg_states(values[2], values[3], values[4])
+        clamped = not (legs is not None and self.workspace.contains(values, [leg[0] for leg in legs]))
         if clamped:
             report = self.workspace.clamp(pose)  # raises on a non-finite pose
-            target, jacobian = self.kinematics.evaluate(report.applied)
+            applied = report.applied
+            values = applied.tolist()
+            legs = kinematics.leg_states(values[2], values[3], values[4])
         else:
-            report = ClampReport(pose.copy(), pose.copy(), _UNCLAMPED, False)  # nothing to clamp
-        period = self.config.control_period_s
+            applied = pose.copy()
+            report = ClampReport(applied, applied, _UNCLAMPED, False)  # nothing to clamp: one copy for both
+        (l0, z0, r0, p0), (l1, z1, r1, p1), (l2, z2, r2, p2) = legs
+        feedforward = self.config.feedforward
+        if feedforward:  # J^-1's jack block first: it raises on a singular Jacobian before any knot moves
+            inverse = kinematics.block_inverse(z0, r0, p0, z1, r1, p1, z2, r2, p2)
+        knots = self._knots
         if pose_rate is None:
-            rate = (target - self._last_target) / period
-            start_rate = rate
+            knots[0] = knots[2]  # the last target; a straight line to the new one
+            knots[2] = (values[0], values[1], values[5], l0, l1, l2)
+            np.divide(np.subtract(knots[2], knots[0], out=knots[3]), self.config.control_period_s, out=knots[3])
+            knots[1] = knots[3]
         else:
             pose_rate = np.asarray(pose_rate, dtype=float)
-            if pose_rate.shape != (6,) or not math.isfinite(sum(pose_rate.tolist())):  # inf - inf is nan
+            rates = pose_rate.tolist() if pose_rate.shape == (6,) else None
+            if rates is None or not math.isfinite(sum(rates)):  # inf - inf is nan
                 raise ValueError(f"pose rate must be a finite 6-vector, got {pose_rate!r}")
             if clamped:
-                pose_rate = np.where(report.position_clamped, 0.0, pose_rate)
-            rate = jacobian @ pose_rate
-            start_rate = self._last_rate
-        stacked = self._stacked_knots
-        stacked[0], stacked[1], stacked[2], stacked[3] = self._last_target, start_rate, target, rate
+                rates = [0.0 if c else r for r, c in zip(rates, report.position_clamped.tolist(), strict=True)]
+            v0, v1, v2, v3, v4, v5 = rates
+            knots[0:2] = knots[2:4]  # the curve starts at the last target with the last rate
+            knots[2] = (values[0], values[1], values[5], l0, l1, l2)
+            # the actuator rates J v, row by row (surge, sway and yaw drive their DOFs)
+            knots[3] = (v0, v1, v5, z0 * v2 + r0 * v3 + p0 * v4, z1 * v2 + r1 * v3 + p1 * v4,
+                        z2 * v2 + r2 * v3 + p2 * v4)
         targets = self._targets
-        if self.config.feedforward:
-            self._feedforward(report.applied, rate, jacobian)
-            np.matmul(self._curve, stacked, out=targets)
+        if feedforward:
+            self._feedforward(applied, inverse)
+            np.matmul(self._curve, knots, out=targets)
         else:
-            np.matmul(self._curve[:, :4], stacked[:4], out=targets)
+            np.matmul(self._curve[:, :4], knots[:4], out=targets)
         np.minimum(np.maximum(targets, self._ctrl_low, out=targets), self._ctrl_high, out=targets)
-        self._last_target = target
-        self._last_rate = rate
         return report
 
-    def _feedforward(self, pose: np.ndarray, actuator_rate: np.ndarray, jacobian: np.ndarray) -> None:
+    def _feedforward(self, pose: np.ndarray, jack_inverse: tuple[float, ...]) -> None:
         """The inverse-dynamics feedforward (:class:`PlantConfig`), folded into the knots: rows
         4 to 12 of the stacked knots, from the knots in rows 0 to 3.
 
@@ -276,11 +302,10 @@ class PlatformPlant:
         Parameters
         ----------
         pose : numpy.ndarray
-            The pose setpoint at the end of the period, (6,) [m, rad].
-        actuator_rate : numpy.ndarray
-            The actuator target rates there, (6,) [m/s, rad/s].
-        jacobian : numpy.ndarray
-            d(actuator lengths)/d(pose) there, (6, 6).
+            The pose setpoint at the end of the period, (6,) [m, rad] (its actuator target rates
+            are knot row 3).
+        jack_inverse : tuple of float
+            The jack block of ``J^-1`` there, row by row (:meth:`RigKinematics.block_inverse`).
 
         Notes
         -----
@@ -291,22 +316,24 @@ class PlatformPlant:
         through the curve's derivatives, so the rows written are ``K kv/kp``, ``K M_a/kp`` and
         ``c_a/kp`` (``K`` the four knots).
         """
-        # f_a = J^-T (M J^-1 a + c) = M_a a + c_a, in the joints' order (the rows of J^-1 permuted)
-        model, ref, order = self.model, self._reference_data, self._joint_order
-        inverse = self._joint_inverse_frame.copy()
-        z, roll, pitch = self._jack_rows
-        inverse[z, 3:], inverse[roll, 3:], inverse[pitch, 3:] = self.kinematics.jack_inverse(jacobian)
-        ref.qpos[:] = pose[order]  # the DOF joints are the pose coordinates
-        ref.qvel[:] = inverse @ actuator_rate
+        # f_a = J^-T (M J^-1 a + c) = M_a a + c_a, in the joints' order (the rows of J^-1 permuted);
+        # every product writes into a kept array (out=): the same arithmetic, no allocation
+        (
+            order, inverse, inverse_t, inverse_flat, jack_block, scaled, scaled_t, mass, mass_scaled, mass_actuator,
+            bias, qpos, qvel, qfrc_bias, qfrc_gravcomp, knots, rate, damping_rows, mass_rows, bias_row,
+        ) = self._feedforward_work
+        model, ref = self.model, self._reference_data
+        inverse_flat[jack_block] = jack_inverse
+        pose.take(order, out=qpos)  # the DOF joints are the pose coordinates
+        np.matmul(inverse, rate, out=qvel)
         mujoco.mj_fwdPosition(model, ref)
         mujoco.mj_fwdVelocity(model, ref)
-        mujoco.mj_fullM(model, ref, self._mass)
-        stacked = self._stacked_knots
-        knots = stacked[:4]
-        np.multiply(knots, self._damping, out=stacked[4:8])
-        scaled = inverse * self._compliance  # J^-1 with its columns over kp
-        np.matmul(knots, inverse.T @ (self._mass @ scaled), out=stacked[8:12])  # K M_a / kp
-        np.matmul(scaled.T, ref.qfrc_bias - ref.qfrc_gravcomp, out=stacked[12])  # c_a / kp
+        mujoco.mj_fullM(model, ref, mass)
+        np.multiply(knots, self._damping, out=damping_rows)
+        np.multiply(inverse, self._compliance, out=scaled)
+        np.matmul(inverse_t, np.matmul(mass, scaled, out=mass_scaled), out=mass_actuator)
+        np.matmul(knots, mass_actuator, out=mass_rows)  # K M_a / kp
+        np.matmul(scaled_t, np.subtract(qfrc_bias, qfrc_gravcomp, out=bias), out=bias_row)  # c_a / kp
 
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""
@@ -334,7 +361,7 @@ class PlatformPlant:
                 ctrl[:] = self._targets[-1]
         finally:
             options.disableflags = flags
-        self._targets[:] = self._last_target  # hold if no new command arrives
+        self._targets[:] = self._knots[2]  # hold the last target if no new command arrives
         mujoco.mj_forward(model, data)  # sensors and accelerations of the final state
         return self.state
 
