@@ -132,8 +132,10 @@ class PlatformPlant:
         if sorted(self._qpos) != list(range(model.nq)) or sorted(self._dof) != list(range(model.nv)):
             raise ValueError("rig.xml must have the six DOF joints as its only joints (the pose coordinates)")
         self._actuators = np.array([model.actuator(a).id for a in ACTUATORS])
-        self._ctrl_low = model.actuator_ctrlrange[self._actuators, 0].copy()
-        self._ctrl_high = model.actuator_ctrlrange[self._actuators, 1].copy()
+        # the control ranges, one row per substep: an elementwise op on equal shapes costs a third of
+        # one that broadcasts a row over the (substeps, 6) targets
+        self._ctrl_low = np.tile(model.actuator_ctrlrange[self._actuators, 0], (config.substeps, 1))
+        self._ctrl_high = np.tile(model.actuator_ctrlrange[self._actuators, 1], (config.substeps, 1))
         adr = {key: int(model.sensor(name).adr[0]) for key, name in SENSORS.items()}
         # the eye sensors sit next to each other (specific force, angular velocity, orientation):
         # one copy, three views
@@ -143,6 +145,8 @@ class PlatformPlant:
         self._sensor_span = slice(start, start + 10)
         if list(self._actuators) != list(range(model.nu)):
             raise ValueError("rig.xml must declare only the actuators of platform_model.rig.ACTUATORS, in that order")
+        if model.tendon_armature.any():  # the feedforward's mass matrix skips the tendon stage (_feedforward)
+            raise ValueError("rig.xml must not give the jack legs (tendons) armature")
         self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
         self._leg_sites = np.array([[model.site(f"{j}_base").id, model.site(f"{j}_top").id] for j in JACKS])
         self._substeps = config.substeps
@@ -160,8 +164,10 @@ class PlatformPlant:
         )
         self._kp = model.actuator_gainprm[self._actuators, 0].copy()
         self._kv = -model.actuator_biasprm[self._actuators, 2]
-        self._compliance = 1.0 / self._kp
-        self._damping = self._kv * self._compliance  # kv / kp [s]
+        # 1 / kp and kv / kp [s], repeated to the shapes they multiply (no broadcasting, as the ranges)
+        compliance = 1.0 / self._kp
+        self._compliance = np.tile(compliance, (len(ACTUATORS), 1))
+        self._damping = np.tile(self._kv * compliance, (4, 1))
         self._reference_data = mujoco.MjData(model)  # the rig at the setpoint (feedforward)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
         # the stacked knots: rows 0 to 3 the knots (q0, v0, q1, v1) of the period's curve (rows 2 and
@@ -326,7 +332,11 @@ class PlatformPlant:
         inverse_flat[jack_block] = jack_inverse
         pose.take(order, out=qpos)  # the DOF joints are the pose coordinates
         np.matmul(inverse, rate, out=qvel)
-        mujoco.mj_fwdPosition(model, ref)
+        # of mj_fwdPosition only the stages M and the bias forces need (the tendons, the transmission
+        # and the constraints are not, while the legs have no armature: checked at construction)
+        mujoco.mj_kinematics(model, ref)
+        mujoco.mj_comPos(model, ref)
+        mujoco.mj_makeM(model, ref)
         mujoco.mj_fwdVelocity(model, ref)
         mujoco.mj_fullM(model, ref, mass)
         np.multiply(knots, self._damping, out=damping_rows)

@@ -93,14 +93,17 @@ class WorkspaceClamp:
         jack_lengths : sequence of float
             The three jack lengths for that pose [m] (from the kinematics the caller ran anyway).
         """
-        if not math.isfinite(sum(pose)):
-            return False
-        for v, b in zip(pose, self._bounds, strict=True):
-            if not -b <= v <= b:
-                return False
+        # written out (this runs every control period); the bounds are finite (WorkspaceLimits
+        # checks them), so a NaN or infinite value fails its range test: that is the finiteness test
+        x, y, z, roll, pitch, yaw = pose
+        bx, by, bz, broll, bpitch, byaw = self._bounds
         s, (n0, n1, n2) = self._half_stroke, self._neutral
         l0, l1, l2 = jack_lengths
-        return -s <= l0 - n0 <= s and -s <= l1 - n1 <= s and -s <= l2 - n2 <= s
+        return (
+            -bx <= x <= bx and -by <= y <= by and -bz <= z <= bz
+            and -broll <= roll <= broll and -bpitch <= pitch <= bpitch and -byaw <= yaw <= byaw
+            and -s <= l0 - n0 <= s and -s <= l1 - n1 <= s and -s <= l2 - n2 <= s
+        )
 
     def within_strokes(self, pose: np.ndarray) -> bool:
         """True when every jack extension for ``pose`` is inside its stroke."""

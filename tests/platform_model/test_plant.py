@@ -294,3 +294,37 @@ def _full_state(plant):
 def test_short_delays_keep_the_substep_loop():
     assert PlatformPlant(PlantConfig(transport_delay_s=0.005))._late_write is None
     assert PlatformPlant(PlantConfig(transport_delay_s=0.0))._late_write is None
+
+
+def test_feedforward_targets_are_the_inverse_dynamics_at_the_setpoint():
+    """The servo targets of a period are the Hermite curve plus ``(kv v + J^-T (M J^-1 a + c)) / kp``
+    with M and c from a full ``mj_forward`` at the setpoint (the plant runs only the stages it needs)."""
+    plant = PlatformPlant()
+    plant.reset()
+    model, ref, n = plant.model, mujoco.MjData(plant.model), plant.substeps
+    period, kp, kv = plant.config.control_period_s, model.actuator_gainprm[:, 0], -model.actuator_biasprm[:, 2]
+    tau = np.arange(n)[:, None] / n
+    rng = np.random.default_rng(5)
+    last_target, last_rate = plant.data.ctrl.copy(), np.zeros(6)
+    for _ in range(30):
+        pose = rng.uniform(-0.3, 0.3, 6) * TABLE_1.position
+        pose_rate = rng.uniform(-0.5, 0.5, 6) * TABLE_1.velocity
+        plant.command(pose, pose_rate)
+        target, jacobian = plant.kinematics.evaluate(pose)
+        inverse, rate = np.linalg.inv(jacobian), jacobian @ pose_rate
+        ref.qpos[plant._qpos], ref.qvel[plant._dof] = pose, inverse @ rate
+        mujoco.mj_forward(model, ref)
+        mass = np.zeros((6, 6))
+        mujoco.mj_fullM(model, ref, mass)
+        mass, bias = mass[np.ix_(plant._dof, plant._dof)], (ref.qfrc_bias - ref.qfrc_gravcomp)[plant._dof]
+        q0, v0, q1, v1 = last_target, last_rate * period, target, rate * period
+        value = (2 * tau**3 - 3 * tau**2 + 1) * q0 + (tau**3 - 2 * tau**2 + tau) * v0
+        value += (-2 * tau**3 + 3 * tau**2) * q1 + (tau**3 - tau**2) * v1
+        velocity = ((6 * tau**2 - 6 * tau) * q0 + (3 * tau**2 - 4 * tau + 1) * v0) / period
+        velocity += ((6 * tau - 6 * tau**2) * q1 + (3 * tau**2 - 2 * tau) * v1) / period
+        acceleration = ((12 * tau - 6) * q0 + (6 * tau - 4) * v0 + (6 - 12 * tau) * q1 + (6 * tau - 2) * v1) / period**2
+        force = (inverse.T @ (mass @ inverse @ acceleration.T + bias[:, None])).T
+        expected = np.clip(value + (kv * velocity + force) / kp, *model.actuator_ctrlrange.T)
+        np.testing.assert_allclose(plant._targets, expected, rtol=0, atol=1e-12)
+        last_target, last_rate = target, rate
+        plant.step()
