@@ -16,6 +16,7 @@ so it reads ``f_z = +9.81`` at rest.
 
 from __future__ import annotations
 
+import ctypes
 import math
 from typing import NamedTuple
 
@@ -65,6 +66,8 @@ class PlantState(NamedTuple):
     eye_angular_velocity: np.ndarray
     eye_orientation: np.ndarray
 
+
+_EYE_SENSORS = (("specific_force", 3), ("angular_velocity", 3), ("orientation", 4))  # key in SENSORS, size
 
 _UNCLAMPED = np.zeros(6, dtype=bool)
 _UNCLAMPED.flags.writeable = False
@@ -136,15 +139,11 @@ class PlatformPlant:
         # one that broadcasts a row over the (substeps, 6) targets
         self._ctrl_low = np.tile(model.actuator_ctrlrange[self._actuators, 0], (config.substeps, 1))
         self._ctrl_high = np.tile(model.actuator_ctrlrange[self._actuators, 1], (config.substeps, 1))
-        adr = {key: int(model.sensor(name).adr[0]) for key, name in SENSORS.items()}
-        # the eye sensors sit next to each other (specific force, angular velocity, orientation):
-        # one copy, three views
-        start = adr["specific_force"]
-        if [adr["angular_velocity"], adr["orientation"]] != [start + 3, start + 6]:
-            raise ValueError("rig.xml must list the eye sensors together: accelerometer, gyro, framequat")
-        self._sensor_span = slice(start, start + 10)
         if list(self._actuators) != list(range(model.nu)):
             raise ValueError("rig.xml must declare only the actuators of platform_model.rig.ACTUATORS, in that order")
+        self._state_buffer, self._state_index = self._state_gather()
+        # views and the options struct fetched once (an MjData attribute makes a new array at each access)
+        self._ctrl, self._history, self._options = self.data.ctrl, self.data.history, model.opt
         if model.tendon_armature.any():  # the feedforward's mass matrix skips the tendon stage (_feedforward)
             raise ValueError("rig.xml must not give the jack legs (tendons) armature")
         self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
@@ -196,6 +195,29 @@ class PlatformPlant:
             knots[:4], knots[3], knots[4:8], knots[8:12], knots[12],
         )
 
+    def _state_gather(self) -> tuple[np.ndarray, np.ndarray]:
+        """A flat view of the MjData memory that holds the measured state, and where the values of
+        :class:`PlantState` (pose, rate, acceleration, actuator positions and forces, eye sensors
+        in their field order) sit in it: :attr:`state` is then one ``take`` and views of it.
+
+        The arrays of an MjData live at fixed addresses for its lifetime (MuJoCo allocates them
+        once), so the view stays valid while the plant holds ``data``.
+        """
+        data = self.data
+        sensors = [(int(self.model.sensor(SENSORS[key]).adr[0]), size) for key, size in _EYE_SENSORS]
+        parts = [
+            (data.qpos, self._qpos), (data.qvel, self._dof), (data.qacc, self._dof),
+            (data.actuator_length, self._actuators), (data.actuator_force, self._actuators),
+            *((data.sensordata, np.arange(adr, adr + size)) for adr, size in sensors),
+        ]
+        base = min(array.ctypes.data for array, _ in parts)
+        end = max(array.ctypes.data + array.nbytes for array, _ in parts)
+        if any(array.dtype != np.float64 or not array.flags.c_contiguous for array, _ in parts):
+            raise TypeError("the MjData state arrays must be contiguous float64")
+        buffer = np.ctypeslib.as_array((ctypes.c_double * ((end - base) // 8)).from_address(base))
+        index = np.concatenate([(array.ctypes.data - base) // 8 + where for array, where in parts])
+        return buffer, index
+
     def _history_layout(self, config: PlantConfig) -> tuple[int, np.ndarray] | None:
         """Where the servo targets of a period sit in MuJoCo's delay lines, when they can be
         written there after the period's physics instead of into ``ctrl`` before each substep.
@@ -205,8 +227,9 @@ class PlatformPlant:
         physics steps). MuJoCo keeps each actuator's line as ``[user, cursor, times (nsample),
         values (nsample)]`` in ``data.history``, the cursor on the newest sample. Returns the
         first actuator's cursor address and, for each cursor value, the addresses of the
-        period's samples, (nsample, actuators, substeps); or None (the targets then go into
-        ``ctrl`` substep by substep).
+        period's samples, (nsample, substeps, actuators): the layout of the targets, so they are
+        written as they are (a transposed, strided source costs three times as much); or None
+        (the targets then go into ``ctrl`` substep by substep).
         """
         model = self.model
         samples = model.actuator_history[self._actuators, 0]
@@ -214,8 +237,8 @@ class PlatformPlant:
         if config.delay_steps < self._substeps or (addresses < 0).any() or len(set(samples.tolist())) != 1:
             return None
         n = int(samples[0])
-        ring = np.arange(n)[:, None, None] + np.arange(1 - self._substeps, 1)  # cursor, then substeps
-        return int(addresses[0]) + 1, (addresses + 2 + n)[:, None] + ring % n
+        ring = np.arange(n)[:, None, None] + np.arange(1 - self._substeps, 1)[:, None]  # cursor, then substeps
+        return int(addresses[0]) + 1, (addresses + 2 + n) + ring % n
 
     @property
     def substeps(self) -> int:
@@ -347,7 +370,7 @@ class PlatformPlant:
 
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""
-        model, data, ctrl, options = self.model, self.data, self.data.ctrl, self.model.opt
+        model, data, ctrl, options = self.model, self.data, self._ctrl, self._options
         # sensors are read once per period: skip them in the substeps, compute them at the end
         flags = options.disableflags
         options.disableflags = flags | self._sensor_flag
@@ -366,8 +389,8 @@ class PlatformPlant:
                 mujoco.mj_step2(model, data)
                 if self._substeps > 1:
                     mujoco.mj_step(model, data, nstep=self._substeps - 1)
-                history = data.history
-                history[addresses[int(history[cursor])]] = self._targets.T
+                history = self._history
+                history[addresses[int(history[cursor])]] = self._targets
                 ctrl[:] = self._targets[-1]
         finally:
             options.disableflags = flags
@@ -378,19 +401,18 @@ class PlatformPlant:
     @property
     def state(self) -> PlantState:
         """Measured state now."""
-        data = self.data
-        eye = data.sensordata[self._sensor_span].copy()
-        dof = self._dof  # take, not fancy indexing: the same copy for less (this runs every period)
+        # one gather from MjData's memory (_state_gather), the fields views of it: this runs every period
+        values = self._state_buffer.take(self._state_index)
         return PlantState(  # positional, in the field order: time, pose, rate, acceleration, actuators, eye
-            data.time,
-            data.qpos.take(self._qpos),
-            data.qvel.take(dof),
-            data.qacc.take(dof),
-            data.actuator_length.copy(),  # the rig's only actuators (checked at construction)
-            data.actuator_force.copy(),
-            eye[0:3],
-            eye[3:6],
-            eye[6:10],
+            self.data.time,
+            values[0:6],
+            values[6:12],
+            values[12:18],
+            values[18:24],
+            values[24:30],
+            values[30:33],
+            values[33:36],
+            values[36:40],
         )
 
     def body_frames(self) -> tuple[np.ndarray, np.ndarray]:
