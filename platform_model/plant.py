@@ -279,17 +279,18 @@ class PlatformPlant:
         kinematics = self.kinematics
         # plain floats: the legs, the workspace test and the Jacobian's rows are scalar arithmetic
         values = pose.tolist() if pose.shape == (6,) else None
-        legs = None if values is None else kinematics.leg_states(values[2], values[3], values[4])
-        clamped = not (legs is not None and self.workspace.contains(values, [leg[0] for leg in legs]))
+        clamped = values is None
+        if not clamped:
+            (l0, z0, r0, p0), (l1, z1, r1, p1), (l2, z2, r2, p2) = kinematics.leg_states(*values[2:5])
+            clamped = not self.workspace.contains(values, (l0, l1, l2))
         if clamped:
             report = self.workspace.clamp(pose)  # raises on a non-finite pose
             applied = report.applied
             values = applied.tolist()
-            legs = kinematics.leg_states(values[2], values[3], values[4])
+            (l0, z0, r0, p0), (l1, z1, r1, p1), (l2, z2, r2, p2) = kinematics.leg_states(*values[2:5])
         else:
             applied = pose.copy()
             report = ClampReport(applied, applied, _UNCLAMPED, False)  # nothing to clamp: one copy for both
-        (l0, z0, r0, p0), (l1, z1, r1, p1), (l2, z2, r2, p2) = legs
         feedforward = self.config.feedforward
         if feedforward:  # J^-1's jack block first: it raises on a singular Jacobian before any knot moves
             inverse = kinematics.block_inverse(z0, r0, p0, z1, r1, p1, z2, r2, p2)
