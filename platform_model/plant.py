@@ -169,6 +169,7 @@ class PlatformPlant:
         self._damping = np.tile(self._kv * compliance, (4, 1))
         self._reference_data = mujoco.MjData(model)  # the rig at the setpoint (feedforward)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
+        self._commanded = False  # whether _targets are a command's since the last step (else the hold)
         # the stacked knots: rows 0 to 3 the knots (q0, v0, q1, v1) of the period's curve (rows 2 and
         # 3 hold the last target and rate between periods: the next curve starts from them), rows 4 to
         # 12 the feedforward folded into them (see _feedforward)
@@ -256,6 +257,7 @@ class PlatformPlant:
         mujoco.mj_forward(model, data)
         self._knots[2] = self._targets[:] = data.ctrl[self._actuators]  # the last target; the last rate 0
         self._knots[3] = 0.0
+        self._commanded = False
         return self.state
 
     def command(self, pose: np.ndarray, pose_rate: np.ndarray | None = None) -> ClampReport:
@@ -320,6 +322,7 @@ class PlatformPlant:
         else:
             np.matmul(self._curve[:, :4], knots[:4], out=targets)
         np.minimum(np.maximum(targets, self._ctrl_low, out=targets), self._ctrl_high, out=targets)
+        self._commanded = True
         return report
 
     def _feedforward(self, pose: np.ndarray, jack_inverse: tuple[float, ...]) -> None:
@@ -372,6 +375,9 @@ class PlatformPlant:
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""
         model, data, ctrl, options = self.model, self.data, self._ctrl, self._options
+        if not self._commanded:  # no new command: hold the last target
+            self._targets[:] = self._knots[2]
+        self._commanded = False
         # sensors are read once per period: skip them in the substeps, compute them at the end
         flags = options.disableflags
         options.disableflags = flags | self._sensor_flag
@@ -395,7 +401,6 @@ class PlatformPlant:
                 ctrl[:] = self._targets[-1]
         finally:
             options.disableflags = flags
-        self._targets[:] = self._knots[2]  # hold the last target if no new command arrives
         mujoco.mj_forward(model, data)  # sensors and accelerations of the final state
         return self.state
 
