@@ -67,6 +67,7 @@ class PlantState(NamedTuple):
     eye_orientation: np.ndarray
 
 
+_BOUND_VIEWS = ("_state_buffer", "_state_index", "_ctrl", "_history", "_options", "_feedforward_work")
 _EYE_SENSORS = (("specific_force", 3), ("angular_velocity", 3), ("orientation", 4))  # key in SENSORS, size
 
 _UNCLAMPED = np.zeros(6, dtype=bool)
@@ -135,17 +136,14 @@ class PlatformPlant:
         if sorted(self._qpos) != list(range(model.nq)) or sorted(self._dof) != list(range(model.nv)):
             raise ValueError("rig.xml must have the six DOF joints as its only joints (the pose coordinates)")
         self._actuators = np.array([model.actuator(a).id for a in ACTUATORS])
+        if list(self._actuators) != list(range(model.nu)):
+            raise ValueError("rig.xml must declare only the actuators of platform_model.rig.ACTUATORS, in that order")
+        if model.tendon_armature.any():  # the feedforward's mass matrix skips the tendon stage (_feedforward)
+            raise ValueError("rig.xml must not give the jack legs (tendons) armature")
         # the control ranges, one row per substep: an elementwise op on equal shapes costs a third of
         # one that broadcasts a row over the (substeps, 6) targets
         self._ctrl_low = np.tile(model.actuator_ctrlrange[self._actuators, 0], (config.substeps, 1))
         self._ctrl_high = np.tile(model.actuator_ctrlrange[self._actuators, 1], (config.substeps, 1))
-        if list(self._actuators) != list(range(model.nu)):
-            raise ValueError("rig.xml must declare only the actuators of platform_model.rig.ACTUATORS, in that order")
-        self._state_buffer, self._state_index = self._state_gather()
-        # views and the options struct fetched once (an MjData attribute makes a new array at each access)
-        self._ctrl, self._history, self._options = self.data.ctrl, self.data.history, model.opt
-        if model.tendon_armature.any():  # the feedforward's mass matrix skips the tendon stage (_feedforward)
-            raise ValueError("rig.xml must not give the jack legs (tendons) armature")
         self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
         self._leg_sites = np.array([[model.site(f"{j}_base").id, model.site(f"{j}_top").id] for j in JACKS])
         self._substeps = config.substeps
@@ -174,9 +172,27 @@ class PlatformPlant:
         # 3 hold the last target and rate between periods: the next curve starts from them), rows 4 to
         # 12 the feedforward folded into them (see _feedforward)
         self._knots = np.zeros((13, len(ACTUATORS)))
-        self._feedforward_work = self._feedforward_buffers()
         self._sensor_flag = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self._late_write = self._history_layout(config)
+        self._bind_views()
+
+    def _bind_views(self) -> None:
+        """Fetch, once, the views the per-period methods work through: MjData's arrays (an MjData
+        attribute makes a new array at every access), the knots' rows, the options struct."""
+        self._state_buffer, self._state_index = self._state_gather()
+        self._ctrl, self._history, self._options = self.data.ctrl, self.data.history, self.model.opt
+        self._feedforward_work = self._feedforward_buffers()
+
+    def __getstate__(self) -> dict:
+        # a copied view is no view: copies and pickles drop them and bind new ones to their own data
+        state = self.__dict__.copy()
+        for name in _BOUND_VIEWS:
+            del state[name]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     def _feedforward_buffers(self) -> tuple:
         """The arrays :meth:`_feedforward` works in, made once: it runs every period, and reusing

@@ -1,4 +1,6 @@
+import copy
 import math
+import pickle
 
 import mujoco
 import numpy as np
@@ -328,3 +330,25 @@ def test_feedforward_targets_are_the_inverse_dynamics_at_the_setpoint():
         np.testing.assert_allclose(plant._targets, expected, rtol=0, atol=1e-12)
         last_target, last_rate = target, rate
         plant.step()
+
+
+@pytest.mark.parametrize("duplicate", [copy.deepcopy, lambda plant: pickle.loads(pickle.dumps(plant))])
+def test_a_copied_plant_runs_on_its_own_data_as_the_original(duplicate):
+    """The plant works through views of its MjData (bound once): a copy binds its own."""
+    original = PlatformPlant()
+    original.reset()
+    original.command(0.1 * TABLE_1.position, 0.2 * TABLE_1.velocity)
+    original.step()
+    twin = duplicate(original)
+    pose, rate = 0.2 * TABLE_1.position, np.zeros(6)
+    for _ in range(20):
+        original.command(pose, rate), twin.command(pose, rate)
+        a, b = original.step(), twin.step()
+        for field in a._fields:
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    before = original.state
+    twin.command(np.zeros(6), np.zeros(6))
+    twin.step()
+    for field in before._fields:  # the twin moved on, the original did not
+        np.testing.assert_array_equal(getattr(original.state, field), getattr(before, field))
+    assert twin.state.time_s > before.time_s
