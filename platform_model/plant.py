@@ -204,12 +204,12 @@ class PlatformPlant:
         # (rows z, roll, pitch; the jacks' columns) is rewritten in place through a flat view
         inverse = _INVERSE_FRAME[joint_order].copy()
         jack_block = np.array([6 * int(self._qpos[dof]) + column for dof in (2, 3, 4) for column in (3, 4, 5)])
-        scaled = np.empty_like(inverse)  # J^-1 with its columns over kp
+        forces = np.empty((5, nv))  # joint forces [K J^-T M; c^T], rows 0 to 3 per unit knot acceleration
         return (
-            joint_order, inverse, inverse.T, inverse.reshape(-1), jack_block, scaled, scaled.T,
-            np.zeros((nv, nv)), np.empty((nv, nv)), np.empty((nv, nv)), np.empty(nv),
+            joint_order, inverse, inverse.T, inverse.reshape(-1), jack_block, np.empty_like(inverse),
+            np.zeros((nv, nv)), np.empty((4, nv)), forces, forces[:4], forces[4],
             ref.qpos, ref.qvel, ref.qfrc_bias, ref.qfrc_gravcomp,
-            knots[:4], knots[3], knots[4:8], knots[8:12], knots[12],
+            knots[:4], knots[3], knots[4:8], knots[8:13],
         )
 
     def _state_gather(self) -> tuple[np.ndarray, np.ndarray]:
@@ -366,10 +366,10 @@ class PlatformPlant:
         ``c_a/kp`` (``K`` the four knots).
         """
         # f_a = J^-T (M J^-1 a + c) = M_a a + c_a, in the joints' order (the rows of J^-1 permuted);
-        # every product writes into a kept array (out=): the same arithmetic, no allocation
+        # every product writes into a kept array (out=), no allocation
         (
-            order, inverse, inverse_t, inverse_flat, jack_block, scaled, scaled_t, mass, mass_scaled, mass_actuator,
-            bias, qpos, qvel, qfrc_bias, qfrc_gravcomp, knots, rate, damping_rows, mass_rows, bias_row,
+            order, inverse, inverse_t, inverse_flat, jack_block, scaled, mass, joint_knots, forces, inertial, bias,
+            qpos, qvel, qfrc_bias, qfrc_gravcomp, knots, rate, damping_rows, dynamics_rows,
         ) = self._feedforward_work
         model, ref = self.model, self._reference_data
         inverse_flat[jack_block] = jack_inverse
@@ -383,10 +383,11 @@ class PlatformPlant:
         mujoco.mj_fwdVelocity(model, ref)
         mujoco.mj_fullM(model, ref, mass)
         np.multiply(knots, self._damping, out=damping_rows)
-        np.multiply(inverse, self._compliance, out=scaled)
-        np.matmul(inverse_t, np.matmul(mass, scaled, out=mass_scaled), out=mass_actuator)
-        np.matmul(knots, mass_actuator, out=mass_rows)  # K M_a / kp
-        np.matmul(scaled_t, np.subtract(qfrc_bias, qfrc_gravcomp, out=bias), out=bias_row)  # c_a / kp
+        # [K M_a; c_a^T] / kp = [K J^-T M; c^T] (J^-1 / kp): one product for the mass and the bias rows
+        # (associated so, the rows round differently from M_a formed first: 1e-10 of a force)
+        np.matmul(np.matmul(knots, inverse_t, out=joint_knots), mass, out=inertial)
+        np.subtract(qfrc_bias, qfrc_gravcomp, out=bias)
+        np.matmul(forces, np.multiply(inverse, self._compliance, out=scaled), out=dynamics_rows)
 
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""
