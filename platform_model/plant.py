@@ -16,6 +16,7 @@ so it reads ``f_z = +9.81`` at rest.
 
 from __future__ import annotations
 
+import ctypes
 import math
 from typing import NamedTuple
 
@@ -65,6 +66,9 @@ class PlantState(NamedTuple):
     eye_angular_velocity: np.ndarray
     eye_orientation: np.ndarray
 
+
+_BOUND_VIEWS = ("_state_buffer", "_state_index", "_ctrl", "_history", "_options", "_feedforward_work")
+_EYE_SENSORS = (("specific_force", 3), ("angular_velocity", 3), ("orientation", 4))  # key in SENSORS, size
 
 _UNCLAMPED = np.zeros(6, dtype=bool)
 _UNCLAMPED.flags.writeable = False
@@ -132,17 +136,14 @@ class PlatformPlant:
         if sorted(self._qpos) != list(range(model.nq)) or sorted(self._dof) != list(range(model.nv)):
             raise ValueError("rig.xml must have the six DOF joints as its only joints (the pose coordinates)")
         self._actuators = np.array([model.actuator(a).id for a in ACTUATORS])
-        self._ctrl_low = model.actuator_ctrlrange[self._actuators, 0].copy()
-        self._ctrl_high = model.actuator_ctrlrange[self._actuators, 1].copy()
-        adr = {key: int(model.sensor(name).adr[0]) for key, name in SENSORS.items()}
-        # the eye sensors sit next to each other (specific force, angular velocity, orientation):
-        # one copy, three views
-        start = adr["specific_force"]
-        if [adr["angular_velocity"], adr["orientation"]] != [start + 3, start + 6]:
-            raise ValueError("rig.xml must list the eye sensors together: accelerometer, gyro, framequat")
-        self._sensor_span = slice(start, start + 10)
         if list(self._actuators) != list(range(model.nu)):
             raise ValueError("rig.xml must declare only the actuators of platform_model.rig.ACTUATORS, in that order")
+        if model.tendon_armature.any():  # the feedforward's mass matrix skips the tendon stage (_feedforward)
+            raise ValueError("rig.xml must not give the jack legs (tendons) armature")
+        # the control ranges, one row per substep: an elementwise op on equal shapes costs a third of
+        # one that broadcasts a row over the (substeps, 6) targets
+        self._ctrl_low = np.tile(model.actuator_ctrlrange[self._actuators, 0], (config.substeps, 1))
+        self._ctrl_high = np.tile(model.actuator_ctrlrange[self._actuators, 1], (config.substeps, 1))
         self._bodies = np.array([model.body(b).id for b in MOVING_BODIES])
         self._leg_sites = np.array([[model.site(f"{j}_base").id, model.site(f"{j}_top").id] for j in JACKS])
         self._substeps = config.substeps
@@ -160,21 +161,79 @@ class PlatformPlant:
         )
         self._kp = model.actuator_gainprm[self._actuators, 0].copy()
         self._kv = -model.actuator_biasprm[self._actuators, 2]
-        self._mass = np.zeros((model.nv, model.nv))
-        self._joint_order = np.argsort(self._qpos)  # qpos = pose[_joint_order]
-        # J^-1 with its rows in the joints' order, built in place: the frame (surge, sway, yaw) and
-        # the rows of z, roll and pitch
-        self._joint_inverse_frame = _INVERSE_FRAME[self._joint_order]
-        self._jack_rows = tuple(int(self._qpos[dof]) for dof in (2, 3, 4))
-        self._compliance = 1.0 / self._kp
-        self._damping = self._kv * self._compliance  # kv / kp [s]
+        # 1 / kp and kv / kp [s], repeated to the shapes they multiply (no broadcasting, as the ranges)
+        compliance = 1.0 / self._kp
+        self._compliance = np.tile(compliance, (len(ACTUATORS), 1))
+        self._damping = np.tile(self._kv * compliance, (4, 1))
         self._reference_data = mujoco.MjData(model)  # the rig at the setpoint (feedforward)
         self._targets = np.zeros((self._substeps, len(ACTUATORS)))
-        self._stacked_knots = np.zeros((13, len(ACTUATORS)))
+        self._commanded = False  # whether _targets are a command's since the last step (else the hold)
+        # the stacked knots: rows 0 to 3 the knots (q0, v0, q1, v1) of the period's curve (rows 2 and
+        # 3 hold the last target and rate between periods: the next curve starts from them), rows 4 to
+        # 12 the feedforward folded into them (see _feedforward)
+        self._knots = np.zeros((13, len(ACTUATORS)))
         self._sensor_flag = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-        self._last_target = np.zeros(len(ACTUATORS))
-        self._last_rate = np.zeros(len(ACTUATORS))
         self._late_write = self._history_layout(config)
+        self._bind_views()
+
+    def _bind_views(self) -> None:
+        """Fetch, once, the views the per-period methods work through: MjData's arrays (an MjData
+        attribute makes a new array at every access), the knots' rows, the options struct."""
+        self._state_buffer, self._state_index = self._state_gather()
+        self._ctrl, self._history, self._options = self.data.ctrl, self.data.history, self.model.opt
+        self._feedforward_work = self._feedforward_buffers()
+
+    def __getstate__(self) -> dict:
+        # a copied view is no view: copies and pickles drop them and bind new ones to their own data
+        state = self.__dict__.copy()
+        for name in _BOUND_VIEWS:
+            del state[name]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
+
+    def _feedforward_buffers(self) -> tuple:
+        """The arrays :meth:`_feedforward` works in, made once: it runs every period, and reusing
+        them (and views fetched once: an MjData attribute makes a new array at every access) saves
+        more than the arithmetic costs."""
+        ref, knots, nv = self._reference_data, self._knots, self.model.nv
+        joint_order = np.argsort(self._qpos)  # qpos = pose[joint_order]
+        # J^-1 with its rows in the joints' order: the frame (surge, sway, yaw) stands, the jack block
+        # (rows z, roll, pitch; the jacks' columns) is rewritten in place through a flat view
+        inverse = _INVERSE_FRAME[joint_order].copy()
+        jack_block = np.array([6 * int(self._qpos[dof]) + column for dof in (2, 3, 4) for column in (3, 4, 5)])
+        forces = np.empty((5, nv))  # joint forces [K J^-T M; c^T], rows 0 to 3 per unit knot acceleration
+        return (
+            joint_order, inverse, inverse.T, inverse.reshape(-1), jack_block, np.empty_like(inverse),
+            np.zeros((nv, nv)), np.empty((4, nv)), forces, forces[:4], forces[4],
+            ref.qpos, ref.qvel, ref.qfrc_bias, ref.qfrc_gravcomp,
+            knots[:4], knots[3], knots[4:8], knots[8:13],
+        )
+
+    def _state_gather(self) -> tuple[np.ndarray, np.ndarray]:
+        """A flat view of the MjData memory that holds the measured state, and where the values of
+        :class:`PlantState` (pose, rate, acceleration, actuator positions and forces, eye sensors
+        in their field order) sit in it: :attr:`state` is then one ``take`` and views of it.
+
+        The arrays of an MjData live at fixed addresses for its lifetime (MuJoCo allocates them
+        once), so the view stays valid while the plant holds ``data``.
+        """
+        data = self.data
+        sensors = [(int(self.model.sensor(SENSORS[key]).adr[0]), size) for key, size in _EYE_SENSORS]
+        parts = [
+            (data.qpos, self._qpos), (data.qvel, self._dof), (data.qacc, self._dof),
+            (data.actuator_length, self._actuators), (data.actuator_force, self._actuators),
+            *((data.sensordata, np.arange(adr, adr + size)) for adr, size in sensors),
+        ]
+        base = min(array.ctypes.data for array, _ in parts)
+        end = max(array.ctypes.data + array.nbytes for array, _ in parts)
+        if any(array.dtype != np.float64 or not array.flags.c_contiguous for array, _ in parts):
+            raise TypeError("the MjData state arrays must be contiguous float64")
+        buffer = np.ctypeslib.as_array((ctypes.c_double * ((end - base) // 8)).from_address(base))
+        index = np.concatenate([(array.ctypes.data - base) // 8 + where for array, where in parts])
+        return buffer, index
 
     def _history_layout(self, config: PlantConfig) -> tuple[int, np.ndarray] | None:
         """Where the servo targets of a period sit in MuJoCo's delay lines, when they can be
@@ -185,8 +244,9 @@ class PlatformPlant:
         physics steps). MuJoCo keeps each actuator's line as ``[user, cursor, times (nsample),
         values (nsample)]`` in ``data.history``, the cursor on the newest sample. Returns the
         first actuator's cursor address and, for each cursor value, the addresses of the
-        period's samples, (nsample, actuators, substeps); or None (the targets then go into
-        ``ctrl`` substep by substep).
+        period's samples, (nsample, substeps, actuators): the layout of the targets, so they are
+        written as they are (a transposed, strided source costs three times as much); or None
+        (the targets then go into ``ctrl`` substep by substep).
         """
         model = self.model
         samples = model.actuator_history[self._actuators, 0]
@@ -194,8 +254,8 @@ class PlatformPlant:
         if config.delay_steps < self._substeps or (addresses < 0).any() or len(set(samples.tolist())) != 1:
             return None
         n = int(samples[0])
-        ring = np.arange(n)[:, None, None] + np.arange(1 - self._substeps, 1)  # cursor, then substeps
-        return int(addresses[0]) + 1, (addresses + 2 + n)[:, None] + ring % n
+        ring = np.arange(n)[:, None, None] + np.arange(1 - self._substeps, 1)[:, None]  # cursor, then substeps
+        return int(addresses[0]) + 1, (addresses + 2 + n) + ring % n
 
     @property
     def substeps(self) -> int:
@@ -211,9 +271,9 @@ class PlatformPlant:
             if samples:  # the delay line starts full of the neutral setpoint
                 mujoco.mj_initCtrlHistory(model, data, actuator, None, np.full((samples, 1), data.ctrl[actuator]))
         mujoco.mj_forward(model, data)
-        self._last_target = self.data.ctrl[self._actuators].copy()
-        self._last_rate = np.zeros(len(ACTUATORS))
-        self._targets[:] = self._last_target
+        self._knots[2] = self._targets[:] = data.ctrl[self._actuators]  # the last target; the last rate 0
+        self._knots[3] = 0.0
+        self._commanded = False
         return self.state
 
     def command(self, pose: np.ndarray, pose_rate: np.ndarray | None = None) -> ClampReport:
@@ -234,39 +294,54 @@ class PlatformPlant:
             target to the servos silently).
         """
         pose = np.asarray(pose, dtype=float)
-        target, jacobian = self.kinematics.evaluate(pose) if pose.shape == (6,) else (None, None)
-        clamped = not (target is not None and self.workspace.contains(pose.tolist(), target[3:].tolist()))
+        kinematics = self.kinematics
+        # plain floats: the legs, the workspace test and the Jacobian's rows are scalar arithmetic
+        values = pose.tolist() if pose.shape == (6,) else None
+        clamped = values is None
+        if not clamped:
+            (l0, z0, r0, p0), (l1, z1, r1, p1), (l2, z2, r2, p2) = kinematics.leg_states(*values[2:5])
+            clamped = not self.workspace.contains(values, (l0, l1, l2))
         if clamped:
             report = self.workspace.clamp(pose)  # raises on a non-finite pose
-            target, jacobian = self.kinematics.evaluate(report.applied)
+            applied = report.applied
+            values = applied.tolist()
+            (l0, z0, r0, p0), (l1, z1, r1, p1), (l2, z2, r2, p2) = kinematics.leg_states(*values[2:5])
         else:
-            report = ClampReport(pose.copy(), pose.copy(), _UNCLAMPED, False)  # nothing to clamp
-        period = self.config.control_period_s
+            applied = pose.copy()
+            report = ClampReport(applied, applied, _UNCLAMPED, False)  # nothing to clamp: one copy for both
+        feedforward = self.config.feedforward
+        if feedforward:  # J^-1's jack block first: it raises on a singular Jacobian before any knot moves
+            inverse = kinematics.block_inverse(z0, r0, p0, z1, r1, p1, z2, r2, p2)
+        knots = self._knots
         if pose_rate is None:
-            rate = (target - self._last_target) / period
-            start_rate = rate
+            knots[0] = knots[2]  # the last target; a straight line to the new one
+            knots[2] = (values[0], values[1], values[5], l0, l1, l2)
+            np.divide(np.subtract(knots[2], knots[0], out=knots[3]), self.config.control_period_s, out=knots[3])
+            knots[1] = knots[3]
         else:
             pose_rate = np.asarray(pose_rate, dtype=float)
-            if pose_rate.shape != (6,) or not math.isfinite(sum(pose_rate.tolist())):  # inf - inf is nan
+            rates = pose_rate.tolist() if pose_rate.shape == (6,) else None
+            if rates is None or not math.isfinite(sum(rates)):  # inf - inf is nan
                 raise ValueError(f"pose rate must be a finite 6-vector, got {pose_rate!r}")
             if clamped:
-                pose_rate = np.where(report.position_clamped, 0.0, pose_rate)
-            rate = jacobian @ pose_rate
-            start_rate = self._last_rate
-        stacked = self._stacked_knots
-        stacked[0], stacked[1], stacked[2], stacked[3] = self._last_target, start_rate, target, rate
+                rates = [0.0 if c else r for r, c in zip(rates, report.position_clamped.tolist(), strict=True)]
+            v0, v1, v2, v3, v4, v5 = rates
+            knots[0:2] = knots[2:4]  # the curve starts at the last target with the last rate
+            knots[2] = (values[0], values[1], values[5], l0, l1, l2)
+            # the actuator rates J v, row by row (surge, sway and yaw drive their DOFs)
+            knots[3] = (v0, v1, v5, z0 * v2 + r0 * v3 + p0 * v4, z1 * v2 + r1 * v3 + p1 * v4,
+                        z2 * v2 + r2 * v3 + p2 * v4)
         targets = self._targets
-        if self.config.feedforward:
-            self._feedforward(report.applied, rate, jacobian)
-            np.matmul(self._curve, stacked, out=targets)
+        if feedforward:
+            self._feedforward(applied, inverse)
+            np.matmul(self._curve, knots, out=targets)
         else:
-            np.matmul(self._curve[:, :4], stacked[:4], out=targets)
+            np.matmul(self._curve[:, :4], knots[:4], out=targets)
         np.minimum(np.maximum(targets, self._ctrl_low, out=targets), self._ctrl_high, out=targets)
-        self._last_target = target
-        self._last_rate = rate
+        self._commanded = True
         return report
 
-    def _feedforward(self, pose: np.ndarray, actuator_rate: np.ndarray, jacobian: np.ndarray) -> None:
+    def _feedforward(self, pose: np.ndarray, jack_inverse: tuple[float, ...]) -> None:
         """The inverse-dynamics feedforward (:class:`PlantConfig`), folded into the knots: rows
         4 to 12 of the stacked knots, from the knots in rows 0 to 3.
 
@@ -276,11 +351,10 @@ class PlatformPlant:
         Parameters
         ----------
         pose : numpy.ndarray
-            The pose setpoint at the end of the period, (6,) [m, rad].
-        actuator_rate : numpy.ndarray
-            The actuator target rates there, (6,) [m/s, rad/s].
-        jacobian : numpy.ndarray
-            d(actuator lengths)/d(pose) there, (6, 6).
+            The pose setpoint at the end of the period, (6,) [m, rad] (its actuator target rates
+            are knot row 3).
+        jack_inverse : tuple of float
+            The jack block of ``J^-1`` there, row by row (:meth:`RigKinematics.block_inverse`).
 
         Notes
         -----
@@ -291,26 +365,36 @@ class PlatformPlant:
         through the curve's derivatives, so the rows written are ``K kv/kp``, ``K M_a/kp`` and
         ``c_a/kp`` (``K`` the four knots).
         """
-        # f_a = J^-T (M J^-1 a + c) = M_a a + c_a, in the joints' order (the rows of J^-1 permuted)
-        model, ref, order = self.model, self._reference_data, self._joint_order
-        inverse = self._joint_inverse_frame.copy()
-        z, roll, pitch = self._jack_rows
-        inverse[z, 3:], inverse[roll, 3:], inverse[pitch, 3:] = self.kinematics.jack_inverse(jacobian)
-        ref.qpos[:] = pose[order]  # the DOF joints are the pose coordinates
-        ref.qvel[:] = inverse @ actuator_rate
-        mujoco.mj_fwdPosition(model, ref)
+        # f_a = J^-T (M J^-1 a + c) = M_a a + c_a, in the joints' order (the rows of J^-1 permuted);
+        # every product writes into a kept array (out=), no allocation
+        (
+            order, inverse, inverse_t, inverse_flat, jack_block, scaled, mass, joint_knots, forces, inertial, bias,
+            qpos, qvel, qfrc_bias, qfrc_gravcomp, knots, rate, damping_rows, dynamics_rows,
+        ) = self._feedforward_work
+        model, ref = self.model, self._reference_data
+        inverse_flat[jack_block] = jack_inverse
+        pose.take(order, out=qpos)  # the DOF joints are the pose coordinates
+        np.matmul(inverse, rate, out=qvel)
+        # of mj_fwdPosition only the stages M and the bias forces need (the tendons, the transmission
+        # and the constraints are not, while the legs have no armature: checked at construction)
+        mujoco.mj_kinematics(model, ref)
+        mujoco.mj_comPos(model, ref)
+        mujoco.mj_makeM(model, ref)
         mujoco.mj_fwdVelocity(model, ref)
-        mujoco.mj_fullM(model, ref, self._mass)
-        stacked = self._stacked_knots
-        knots = stacked[:4]
-        np.multiply(knots, self._damping, out=stacked[4:8])
-        scaled = inverse * self._compliance  # J^-1 with its columns over kp
-        np.matmul(knots, inverse.T @ (self._mass @ scaled), out=stacked[8:12])  # K M_a / kp
-        np.matmul(scaled.T, ref.qfrc_bias - ref.qfrc_gravcomp, out=stacked[12])  # c_a / kp
+        mujoco.mj_fullM(model, ref, mass)
+        np.multiply(knots, self._damping, out=damping_rows)
+        # [K M_a; c_a^T] / kp = [K J^-T M; c^T] (J^-1 / kp): one product for the mass and the bias rows
+        # (associated so, the rows round differently from M_a formed first: 1e-10 of a force)
+        np.matmul(np.matmul(knots, inverse_t, out=joint_knots), mass, out=inertial)
+        np.subtract(qfrc_bias, qfrc_gravcomp, out=bias)
+        np.matmul(forces, np.multiply(inverse, self._compliance, out=scaled), out=dynamics_rows)
 
     def step(self) -> PlantState:
         """Advance the physics by one control period and return the measured state."""
-        model, data, ctrl, options = self.model, self.data, self.data.ctrl, self.model.opt
+        model, data, ctrl, options = self.model, self.data, self._ctrl, self._options
+        if not self._commanded:  # no new command: hold the last target
+            self._targets[:] = self._knots[2]
+        self._commanded = False
         # sensors are read once per period: skip them in the substeps, compute them at the end
         flags = options.disableflags
         options.disableflags = flags | self._sensor_flag
@@ -329,31 +413,29 @@ class PlatformPlant:
                 mujoco.mj_step2(model, data)
                 if self._substeps > 1:
                     mujoco.mj_step(model, data, nstep=self._substeps - 1)
-                history = data.history
-                history[addresses[int(history[cursor])]] = self._targets.T
+                history = self._history
+                history[addresses[int(history[cursor])]] = self._targets
                 ctrl[:] = self._targets[-1]
         finally:
             options.disableflags = flags
-        self._targets[:] = self._last_target  # hold if no new command arrives
         mujoco.mj_forward(model, data)  # sensors and accelerations of the final state
         return self.state
 
     @property
     def state(self) -> PlantState:
         """Measured state now."""
-        data = self.data
-        eye = data.sensordata[self._sensor_span].copy()
-        dof = self._dof  # take, not fancy indexing: the same copy for less (this runs every period)
+        # one gather from MjData's memory (_state_gather), the fields views of it: this runs every period
+        values = self._state_buffer.take(self._state_index)
         return PlantState(  # positional, in the field order: time, pose, rate, acceleration, actuators, eye
-            data.time,
-            data.qpos.take(self._qpos),
-            data.qvel.take(dof),
-            data.qacc.take(dof),
-            data.actuator_length.copy(),  # the rig's only actuators (checked at construction)
-            data.actuator_force.copy(),
-            eye[0:3],
-            eye[3:6],
-            eye[6:10],
+            self.data.time,
+            values[0:6],
+            values[6:12],
+            values[12:18],
+            values[18:24],
+            values[24:30],
+            values[30:33],
+            values[33:36],
+            values[36:40],
         )
 
     def body_frames(self) -> tuple[np.ndarray, np.ndarray]:

@@ -40,7 +40,8 @@ class ClampReport(NamedTuple):
     @property
     def clamped(self) -> bool:
         """True when the applied pose differs from the requested one."""
-        return bool(self.stroke_clamped or self.position_clamped.any())
+        # any() of the list: a fifth of ndarray.any() on six flags (the trace reads this every step)
+        return bool(self.stroke_clamped) or any(self.position_clamped.tolist())
 
     def describe(self) -> str:
         """One line naming what was clamped (empty when nothing was)."""
@@ -93,14 +94,17 @@ class WorkspaceClamp:
         jack_lengths : sequence of float
             The three jack lengths for that pose [m] (from the kinematics the caller ran anyway).
         """
-        if not math.isfinite(sum(pose)):
-            return False
-        for v, b in zip(pose, self._bounds, strict=True):
-            if not -b <= v <= b:
-                return False
+        # written out (this runs every control period); the bounds are finite (WorkspaceLimits
+        # checks them), so a NaN or infinite value fails its range test: that is the finiteness test
+        x, y, z, roll, pitch, yaw = pose
+        bx, by, bz, broll, bpitch, byaw = self._bounds
         s, (n0, n1, n2) = self._half_stroke, self._neutral
         l0, l1, l2 = jack_lengths
-        return -s <= l0 - n0 <= s and -s <= l1 - n1 <= s and -s <= l2 - n2 <= s
+        return (
+            -bx <= x <= bx and -by <= y <= by and -bz <= z <= bz
+            and -broll <= roll <= broll and -bpitch <= pitch <= bpitch and -byaw <= yaw <= byaw
+            and -s <= l0 - n0 <= s and -s <= l1 - n1 <= s and -s <= l2 - n2 <= s
+        )
 
     def within_strokes(self, pose: np.ndarray) -> bool:
         """True when every jack extension for ``pose`` is inside its stroke."""

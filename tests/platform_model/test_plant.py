@@ -1,4 +1,6 @@
+import copy
 import math
+import pickle
 
 import mujoco
 import numpy as np
@@ -294,3 +296,59 @@ def _full_state(plant):
 def test_short_delays_keep_the_substep_loop():
     assert PlatformPlant(PlantConfig(transport_delay_s=0.005))._late_write is None
     assert PlatformPlant(PlantConfig(transport_delay_s=0.0))._late_write is None
+
+
+def test_feedforward_targets_are_the_inverse_dynamics_at_the_setpoint():
+    """The servo targets of a period are the Hermite curve plus ``(kv v + J^-T (M J^-1 a + c)) / kp``
+    with M and c from a full ``mj_forward`` at the setpoint (the plant runs only the stages it needs)."""
+    plant = PlatformPlant()
+    plant.reset()
+    model, ref, n = plant.model, mujoco.MjData(plant.model), plant.substeps
+    period, kp, kv = plant.config.control_period_s, model.actuator_gainprm[:, 0], -model.actuator_biasprm[:, 2]
+    tau = np.arange(n)[:, None] / n
+    rng = np.random.default_rng(5)
+    last_target, last_rate = plant.data.ctrl.copy(), np.zeros(6)
+    for _ in range(30):
+        pose = rng.uniform(-0.3, 0.3, 6) * TABLE_1.position
+        pose_rate = rng.uniform(-0.5, 0.5, 6) * TABLE_1.velocity
+        plant.command(pose, pose_rate)
+        target, jacobian = plant.kinematics.evaluate(pose)
+        inverse, rate = np.linalg.inv(jacobian), jacobian @ pose_rate
+        ref.qpos[plant._qpos], ref.qvel[plant._dof] = pose, inverse @ rate
+        mujoco.mj_forward(model, ref)
+        mass = np.zeros((6, 6))
+        mujoco.mj_fullM(model, ref, mass)
+        mass, bias = mass[np.ix_(plant._dof, plant._dof)], (ref.qfrc_bias - ref.qfrc_gravcomp)[plant._dof]
+        q0, v0, q1, v1 = last_target, last_rate * period, target, rate * period
+        value = (2 * tau**3 - 3 * tau**2 + 1) * q0 + (tau**3 - 2 * tau**2 + tau) * v0
+        value += (-2 * tau**3 + 3 * tau**2) * q1 + (tau**3 - tau**2) * v1
+        velocity = ((6 * tau**2 - 6 * tau) * q0 + (3 * tau**2 - 4 * tau + 1) * v0) / period
+        velocity += ((6 * tau - 6 * tau**2) * q1 + (3 * tau**2 - 2 * tau) * v1) / period
+        acceleration = ((12 * tau - 6) * q0 + (6 * tau - 4) * v0 + (6 - 12 * tau) * q1 + (6 * tau - 2) * v1) / period**2
+        force = (inverse.T @ (mass @ inverse @ acceleration.T + bias[:, None])).T
+        expected = np.clip(value + (kv * velocity + force) / kp, *model.actuator_ctrlrange.T)
+        np.testing.assert_allclose(plant._targets, expected, rtol=0, atol=1e-12)
+        last_target, last_rate = target, rate
+        plant.step()
+
+
+@pytest.mark.parametrize("duplicate", [copy.deepcopy, lambda plant: pickle.loads(pickle.dumps(plant))])
+def test_a_copied_plant_runs_on_its_own_data_as_the_original(duplicate):
+    """The plant works through views of its MjData (bound once): a copy binds its own."""
+    original = PlatformPlant()
+    original.reset()
+    original.command(0.1 * TABLE_1.position, 0.2 * TABLE_1.velocity)
+    original.step()
+    twin = duplicate(original)
+    pose, rate = 0.2 * TABLE_1.position, np.zeros(6)
+    for _ in range(20):
+        original.command(pose, rate), twin.command(pose, rate)
+        a, b = original.step(), twin.step()
+        for field in a._fields:
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    before = original.state
+    twin.command(np.zeros(6), np.zeros(6))
+    twin.step()
+    for field in before._fields:  # the twin moved on, the original did not
+        np.testing.assert_array_equal(getattr(original.state, field), getattr(before, field))
+    assert twin.state.time_s > before.time_s
