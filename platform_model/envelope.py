@@ -88,20 +88,6 @@ def _stop_speed(room: float, v: float, brake: float, t: float) -> float:
     return 0.5 * (-bt + math.sqrt(bt * bt + 4.0 * r))
 
 
-def _segment_within(p: float, v: float, goal: float, rate: float, accel: float, speed: float, t: float) -> bool:
-    """Whether the Hermite curve from ``(p, v)`` to ``(goal, rate)`` over ``t`` keeps its
-    acceleration within ``accel`` and its velocity within ``speed``."""
-    d = goal - p
-    a0 = (6.0 * d - (4.0 * v + 2.0 * rate) * t) / (t * t)
-    a1 = (-6.0 * d + (2.0 * v + 4.0 * rate) * t) / (t * t)
-    if not (-accel <= a0 <= accel and -accel <= a1 <= accel and -speed <= rate <= speed):
-        return False
-    if a0 * a1 < 0.0:  # the velocity peaks inside the period
-        peak = v + 0.5 * a0 * (t * a0 / (a0 - a1))
-        return -speed <= peak <= speed
-    return True
-
-
 @dataclass(frozen=True)
 class EnvelopeConfig:
     """Settings of the safety envelope.
@@ -270,6 +256,25 @@ class SafetyEnvelope:
         v = self._rate
         jacks = self._jacks  # at the current pose (kept from the end of the last period)
         vz, vr, vp = velocity[2], velocity[3], velocity[4]
+        # A screen without the square roots of _stop_speed: a positive jack rate x stays below
+        # the stop speed exactly when x (x + b T) <= r, r the radicand's 4 r / 4 of _stop_speed
+        # (monotone in x). It only lets the clear cases go; a jack near its bound (or past it)
+        # takes the exact test below. Its rounding (~1e-16 relative) is far inside the test's
+        # 1e-12 tolerance for any rate below 1e3 m/s, so it never clears a binding jack.
+        bt, two_brake, margin = brake * t, 2.0 * brake, 0.125 * brake * t * t
+        v2, v3, v4 = v[2], v[3], v[4]
+        for e, dz, dr, dp in jacks:
+            rate = dz * vz + dr * vr + dp * vp
+            if rate > 0.0:
+                if rate * (rate + bt) <= two_brake * (stroke - e - 0.5 * (dz * v2 + dr * v3 + dp * v4) * t - margin):
+                    continue
+            elif rate == 0.0 or rate * (rate - bt) <= two_brake * (
+                stroke + e + 0.5 * (dz * v2 + dr * v3 + dp * v4) * t - margin
+            ):
+                continue
+            break
+        else:
+            return False
         up, down, bind = [], [], False
         for e, dz, dr, dp in jacks:
             now = dz * v[2] + dr * v[3] + dp * v[4]
@@ -347,47 +352,60 @@ class SafetyEnvelope:
         """Per DOF, the end velocity of this period and whether the request passes unchanged:
         pass (item 1), else the approach (item 2; toward neutral after a fault), with the range
         braking (item 3)."""
+        if self._fault is not None:  # toward neutral, to stop there, at a fraction of the limits
+            share = self.config.return_fraction
+            rates = [self._approach(i, 0.0, 0.0, share * a, share * s) for i, (a, s, *_) in enumerate(self._dofs)]
+            return rates, [False] * 6
         t = self._period
-        fault = self._fault is not None
-        share = self.config.return_fraction if fault else 1.0
+        tt = t * t
         p, v = self._pose, self._rate
-        v_new = [0.0] * 6
-        passed = [False] * 6
-        for i, (accel, speed, bound, two_brake, margin) in enumerate(self._dofs):
-            # (braking at b: the sampled stop needs up to 10 % more in its last steps)
-            if not fault:
-                g, r = request[i], request_rate[i]
-                room_up, room_down = bound - g, bound + g
-                if (
-                    -bound <= g <= bound
-                    and _segment_within(p[i], v[i], g, r, accel, speed, t)
-                    and (r <= 0.0 or r * r / two_brake + margin <= room_up)
-                    and (r >= 0.0 or r * r / two_brake + margin <= room_down)
-                ):
-                    passed[i] = True
-                    v_new[i] = r
-                    continue
-                goal = bound if g > bound else -bound if g < -bound else g
-                goal_rate = speed if r > speed else -speed if r < -speed else r
-            else:  # toward neutral, to stop there, at a fraction of the limits
-                goal, goal_rate = 0.0, 0.0
-                accel, speed = share * accel, share * speed
-            down, up = self._range_speeds(i)
-            # approach: the request's own speed plus K e, no faster than stops on the request
-            # (conditional expressions, not min/max: the builtins cost ten times more here)
-            # gap at the end of the period if it moved with the request: e = g - p - (v + r) T / 2;
-            # v_new - r = K (g - p_new) with p_new = p + (v + v_new) T / 2 gives K e / (1 + K T / 2)
-            gap = goal - p[i] - 0.5 * (v[i] + goal_rate) * t
-            b = _BRAKING_SHARE * accel
-            half = 0.5 * b * t
-            stop = -half + math.sqrt(half * half + 2.0 * b * (gap if gap > 0.0 else -gap))
-            closing = _APPROACH_GAIN * gap / (1.0 + 0.5 * _APPROACH_GAIN * t)
-            want = goal_rate + (closing if -stop <= closing <= stop else stop if closing > 0.0 else -stop)
-            hi, lo = v[i] + accel * t, v[i] - accel * t
-            want = hi if want > hi else lo if want < lo else want
-            want = speed if want > speed else -speed if want < -speed else want
-            v_new[i] = up if want > up else down if want < down else want
+        v_new = request_rate[:]  # a DOF that passes keeps the requested rate
+        passed = [True] * 6
+        for i in range(6):
+            accel, speed, bound, two_brake, margin = self._dofs[i]
+            g, r = request[i], request_rate[i]
+            # the pass test written out, the cheapest rejections first: range and rate, the
+            # Hermite curve's end accelerations, its velocity peak inside the period, then the
+            # range braking (at b: the sampled stop needs up to 10 % more in its last steps)
+            if -bound <= g <= bound and -speed <= r <= speed:
+                d, w = g - p[i], v[i]
+                a0 = (6.0 * d - (4.0 * w + 2.0 * r) * t) / tt
+                if -accel <= a0 <= accel:
+                    a1 = (-6.0 * d + (2.0 * w + 4.0 * r) * t) / tt
+                    if (
+                        -accel <= a1 <= accel
+                        and (a0 * a1 >= 0.0 or -speed <= w + 0.5 * a0 * (t * a0 / (a0 - a1)) <= speed)
+                        and (
+                            r * r / two_brake + margin <= bound - g
+                            if r > 0.0
+                            else r >= 0.0 or r * r / two_brake + margin <= bound + g
+                        )
+                    ):
+                        continue
+            passed[i] = False
+            goal = bound if g > bound else -bound if g < -bound else g
+            v_new[i] = self._approach(i, goal, speed if r > speed else -speed if r < -speed else r, accel, speed)
         return v_new, passed
+
+    def _approach(self, i: int, goal: float, goal_rate: float, accel: float, speed: float) -> float:
+        """The end velocity of DOF ``i`` toward ``goal`` moving at ``goal_rate`` within ``accel``
+        and ``speed`` (item 2), with the range braking (item 3)."""
+        t, p, v = self._period, self._pose[i], self._rate[i]
+        down, up = self._range_speeds(i)
+        # approach: the request's own speed plus K e, no faster than stops on the request
+        # (conditional expressions, not min/max: the builtins cost ten times more here)
+        # gap at the end of the period if it moved with the request: e = g - p - (v + r) T / 2;
+        # v_new - r = K (g - p_new) with p_new = p + (v + v_new) T / 2 gives K e / (1 + K T / 2)
+        gap = goal - p - 0.5 * (v + goal_rate) * t
+        b = _BRAKING_SHARE * accel
+        half = 0.5 * b * t
+        stop = -half + math.sqrt(half * half + 2.0 * b * (gap if gap > 0.0 else -gap))
+        closing = _APPROACH_GAIN * gap / (1.0 + 0.5 * _APPROACH_GAIN * t)
+        want = goal_rate + (closing if -stop <= closing <= stop else stop if closing > 0.0 else -stop)
+        hi, lo = v + accel * t, v - accel * t
+        want = hi if want > hi else lo if want < lo else want
+        want = speed if want > speed else -speed if want < -speed else want
+        return up if want > up else down if want < down else want
 
     def _end_poses(
         self, request: list[float], rate: list[float], passed: list[bool], column: list[float]
