@@ -48,6 +48,7 @@ stroke braking keep the full acceleration. The reason is kept.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, replace
 from typing import NamedTuple
@@ -86,6 +87,17 @@ def _stop_speed(room: float, v: float, brake: float, t: float) -> float:
         return 0.0
     bt = brake * t
     return 0.5 * (-bt + math.sqrt(bt * bt + 4.0 * r))
+
+
+def _read_only(flags: list[bool]) -> np.ndarray:
+    out = np.array(flags)
+    out.flags.writeable = False
+    return out
+
+
+_INTERVENED = {passed: _read_only([not ok for ok in passed]) for passed in itertools.product((False, True), repeat=6)}
+"""Per DOF pattern of passes, the ``intervened`` flags (shared read-only arrays: one dictionary
+lookup instead of building an array every period)."""
 
 
 @dataclass(frozen=True)
@@ -149,7 +161,7 @@ class EnvelopeOutput(NamedTuple):
     pose_rate : numpy.ndarray
         Its time derivative, (6,) [m/s, rad/s].
     intervened : numpy.ndarray
-        Per DOF, whether the envelope changed the request, (6,) bool.
+        Per DOF, whether the envelope changed the request, (6,) bool (read-only).
     stroke_limited : bool
         Whether heave, roll and pitch were scaled back to the jack strokes.
     fault : str or None
@@ -198,6 +210,9 @@ class SafetyEnvelope:
             for a, v, p in zip(self._acceleration, self._velocity, self._position, strict=True)
         ]
         self._hold_steps = max(1, int(round(config.hold_fault_s / control_period_s)))
+        self._hold_reason = f"the cueing algorithm held its pose for {config.hold_fault_s} s (repeated solver failures)"
+        self._stroke = self._clamp.half_stroke_m
+        self._jack_brake = _BRAKING_SHARE * self._acceleration[2]  # the jacks brake at heave's share
         self.reset(np.zeros(6))
 
     @property
@@ -323,30 +338,32 @@ class SafetyEnvelope:
         """
         request = np.asarray(pose, dtype=float).tolist()
         request_rate = np.asarray(pose_rate, dtype=float).tolist()
-        self._watch(request, request_rate, holding)
+        # the faults a request shows: too long on hold, or not finite
+        if holding:
+            self._holding += 1
+            if self._holding >= self._hold_steps:
+                self.trip(self._hold_reason)
+        else:
+            self._holding = 0
+        if not math.isfinite(sum(request) + sum(request_rate)):  # inf - inf and nan give nan
+            self.trip("non-finite setpoint from the cueing algorithm")
         rate, passed = self._end_rates(request, request_rate)  # items 1 to 3
         column = rate[2:5]
-        jacks_braked = self._brake_jacks(rate, _BRAKING_SHARE * self._acceleration[2])  # item 4
-        target = self._end_poses(request, rate, passed, column)
+        jacks_braked = self._brake_jacks(rate, self._jack_brake)  # item 4
+        if jacks_braked or not all(passed):
+            target = self._end_poses(request, rate, passed, column)
+        else:  # every DOF passed and the jacks left it alone: the request itself
+            target = request
         jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
-        (e0, *_), (e1, *_), (e2, *_) = jacks  # extensions at the end pose (the next period's start)
-        s = self._clamp.half_stroke_m
+        (e0, _, _, _), (e1, _, _, _), (e2, _, _, _) = jacks  # extensions at the end pose (the next period's start)
+        s = self._stroke
         stroke_clamped = not (-s <= e0 <= s and -s <= e1 <= s and -s <= e2 <= s)
         if stroke_clamped:  # item 5, the last resort
             target = self._scale_to_strokes(target, rate, passed)
             jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
         self._pose, self._rate, self._jacks = target, rate, jacks
-        intervened = [not ok for ok in passed]
         limited = stroke_clamped or jacks_braked
-        return EnvelopeOutput(np.array(target), np.array(rate), np.array(intervened), limited, self._fault)
-
-    def _watch(self, request: list[float], request_rate: list[float], holding: bool) -> None:
-        """Latch the faults a request shows: too long on hold, or not finite."""
-        self._holding = self._holding + 1 if holding else 0
-        if self._holding >= self._hold_steps:
-            self.trip(f"the cueing algorithm held its pose for {self.config.hold_fault_s} s (repeated solver failures)")
-        if not math.isfinite(sum(request) + sum(request_rate)):  # inf - inf and nan give nan
-            self.trip("non-finite setpoint from the cueing algorithm")
+        return EnvelopeOutput(np.array(target), np.array(rate), _INTERVENED[tuple(passed)], limited, self._fault)
 
     def _end_rates(self, request: list[float], request_rate: list[float]) -> tuple[list[float], list[bool]]:
         """Per DOF, the end velocity of this period and whether the request passes unchanged:

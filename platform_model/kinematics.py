@@ -123,17 +123,19 @@ class RigKinematics:
         for (ax, ay, az), (dx, dy, dz) in self._legs_data:
             u = cr * ay - sr * az  # (Rx a)_y
             w = sr * ay + cr * az  # (Rx a)_z
-            lx = cp * ax + sp * w + dx
+            n = cp * ax + sp * w  # (Ry Rx a)_x
+            m = cp * w - sp * ax  # (Ry Rx a)_z
+            lx = n + dx
             ly = u + dy
-            lz = -sp * ax + cp * w + dz + z
+            lz = m + dz + z
             length = math.sqrt(lx * lx + ly * ly + lz * lz)
             if not derivatives:
                 out.append((length,))
                 continue
             # d(top)/d(roll) = Ry d(Rx)/d(roll) a = (sp u, -w, cp u),
-            # d(top)/d(pitch) = d(Ry)/d(pitch) Rx a = (-sp ax + cp w, 0, -cp ax - sp w)
+            # d(top)/d(pitch) = d(Ry)/d(pitch) Rx a = (m, 0, -n)
             d_roll = ((lx * sp + lz * cp) * u - ly * w) / length
-            d_pitch = (lx * (-sp * ax + cp * w) + lz * (-cp * ax - sp * w)) / length
+            d_pitch = (lx * m - lz * n) / length
             out.append((length, lz / length, d_roll, d_pitch))
         if derivatives:
             self._last = (key, out)
