@@ -15,23 +15,11 @@ orientation ``R = Rz(yaw) Ry(pitch) Rx(roll)``, both poses share the angles and:
 
 from __future__ import annotations
 
-import math
+from math import cos, isfinite, sin
 
 import numpy as np
 
 from platform_model.limits import CoupledLimit, ReferenceWorkspace, WorkspaceLimits
-
-
-def angular_velocity(angles: np.ndarray, euler_rates: np.ndarray) -> np.ndarray:
-    """Ground-frame angular velocity from Z-Y'-X'' Euler angles and their rates [rad/s]."""
-    return np.array(_angular_velocity(angles[1], angles[2], euler_rates[0], euler_rates[1], euler_rates[2]))
-
-
-def _angular_velocity(
-    pitch: float, yaw: float, d_roll: float, d_pitch: float, d_yaw: float
-) -> tuple[float, float, float]:
-    cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
-    return d_roll * cy * cp - d_pitch * sy, d_roll * sy * cp + d_pitch * cy, d_yaw - d_roll * sp
 
 
 class ReferencePoint:
@@ -59,22 +47,20 @@ class ReferencePoint:
         out_pose = np.asarray(pose, dtype=float).tolist()  # plain floats, one array each at the end
         out_rate = np.asarray(pose_rate, dtype=float).tolist()
         roll, pitch, yaw = out_pose[3], out_pose[4], out_pose[5]
-        if not math.isfinite(roll + pitch + yaw):
+        if not isfinite(roll + pitch + yaw):
             return np.full(6, np.nan), np.full(6, np.nan)
-        cr, sr, cp, sp, cy, sy = (
-            math.cos(roll),
-            math.sin(roll),
-            math.cos(pitch),
-            math.sin(pitch),
-            math.cos(yaw),
-            math.sin(yaw),
-        )
+        # (cos and sin imported by name, products computed once, omega written out: the
+        # transforms run twice per control period, where every lookup and call shows)
+        cr, sr, cp, sp, cy, sy = cos(roll), sin(roll), cos(pitch), sin(pitch), cos(yaw), sin(yaw)
         rx, ry, rz = self._r
         # lever = R r with R = Rz(yaw) Ry(pitch) Rx(roll)
-        lx = cy * cp * rx + (cy * sp * sr - sy * cr) * ry + (cy * sp * cr + sy * sr) * rz
-        ly = sy * cp * rx + (sy * sp * sr + cy * cr) * ry + (sy * sp * cr - cy * sr) * rz
+        cy_sp, sy_sp = cy * sp, sy * sp
+        lx = cy * cp * rx + (cy_sp * sr - sy * cr) * ry + (cy_sp * cr + sy * sr) * rz
+        ly = sy * cp * rx + (sy_sp * sr + cy * cr) * ry + (sy_sp * cr - cy * sr) * rz
         lz = -sp * rx + cp * sr * ry + cp * cr * rz
-        wx, wy, wz = _angular_velocity(pitch, yaw, out_rate[3], out_rate[4], out_rate[5])
+        # omega (ground frame) from the Euler rates
+        d_roll, d_pitch = out_rate[3], out_rate[4]
+        wx, wy, wz = d_roll * cy * cp - d_pitch * sy, d_roll * sy * cp + d_pitch * cy, out_rate[5] - d_roll * sp
         out_pose[0] += sign * (lx - rx)
         out_pose[1] += sign * (ly - ry)
         out_pose[2] += sign * (lz - rz)
