@@ -212,7 +212,11 @@ class SafetyEnvelope:
         self._hold_steps = max(1, int(round(config.hold_fault_s / control_period_s)))
         self._hold_reason = f"the cueing algorithm held its pose for {config.hold_fault_s} s (repeated solver failures)"
         self._stroke = self._clamp.half_stroke_m
-        self._jack_brake = _BRAKING_SHARE * self._acceleration[2]  # the jacks brake at heave's share
+        # the jack braking (item 4): b (heave's braking share), the stroke bound it aims at, and
+        # b T, 2 b and b T^2 / 8 for its screen
+        brake = _BRAKING_SHARE * self._acceleration[2]
+        stroke = self._stroke - _JACK_CLEARANCE_M
+        self._jack_braking = (brake, stroke, brake * t, 2.0 * brake, 0.125 * brake * t * t)
         self.reset(np.zeros(6))
 
     @property
@@ -257,7 +261,7 @@ class SafetyEnvelope:
         hi, lo = min(v + step, speed, up), max(v - step, -speed, down)
         return lo, hi
 
-    def _brake_jacks(self, velocity: list[float], brake: float) -> bool:
+    def _brake_jacks(self, velocity: list[float]) -> bool:
         """Reduce the heave, roll and pitch end velocities (in place) so that every jack can
         still stop inside its stroke (the law of item 3 on its extension rate); return
         whether any had to be reduced.
@@ -267,16 +271,17 @@ class SafetyEnvelope:
         their own feasible interval (:meth:`_feasible`: acceleration and range braking): a
         DOF that reaches its interval is fixed there and the others take the rest.
         """
-        stroke, t = self._clamp.half_stroke_m - _JACK_CLEARANCE_M, self._period
+        brake, stroke, bt, two_brake, margin = self._jack_braking
+        t = self._period
         v = self._rate
         jacks = self._jacks  # at the current pose (kept from the end of the last period)
         vz, vr, vp = velocity[2], velocity[3], velocity[4]
-        # A screen without the square roots of _stop_speed: a positive jack rate x stays below
-        # the stop speed exactly when x (x + b T) <= r, r the radicand's 4 r / 4 of _stop_speed
-        # (monotone in x). It only lets the clear cases go; a jack near its bound (or past it)
-        # takes the exact test below. Its rounding (~1e-16 relative) is far inside the test's
-        # 1e-12 tolerance for any rate below 1e3 m/s, so it never clears a binding jack.
-        bt, two_brake, margin = brake * t, 2.0 * brake, 0.125 * brake * t * t
+        # A screen without _stop_speed's square roots: a jack rate x > 0 toward a bound is at most
+        # the stop speed exactly when x (x + b T) <= 2 b (room - now T / 2 - b T^2 / 8) (the stop
+        # inequality of _stop_speed, monotone in x). It only lets the clear cases go; a jack near
+        # or past its bound takes the exact test below. Its rounding (~1e-16 relative) is far
+        # inside that test's 1e-12 tolerance for any rate below 1e3 m/s: it never clears a jack
+        # the exact test would bind.
         v2, v3, v4 = v[2], v[3], v[4]
         for e, dz, dr, dp in jacks:
             rate = dz * vz + dr * vr + dp * vp
@@ -349,7 +354,7 @@ class SafetyEnvelope:
             self.trip("non-finite setpoint from the cueing algorithm")
         rate, passed = self._end_rates(request, request_rate)  # items 1 to 3
         column = rate[2:5]
-        jacks_braked = self._brake_jacks(rate, self._jack_brake)  # item 4
+        jacks_braked = self._brake_jacks(rate)  # item 4
         if jacks_braked or not all(passed):
             target = self._end_poses(request, rate, passed, column)
         else:  # every DOF passed and the jacks left it alone: the request itself
@@ -378,8 +383,9 @@ class SafetyEnvelope:
         p, v = self._pose, self._rate
         v_new = request_rate[:]  # a DOF that passes keeps the requested rate
         passed = [True] * 6
+        dofs = self._dofs
         for i in range(6):
-            accel, speed, bound, two_brake, margin = self._dofs[i]
+            accel, speed, bound, two_brake, margin = dofs[i]
             g, r = request[i], request_rate[i]
             # the pass test written out, the cheapest rejections first: range and rate, the
             # Hermite curve's end accelerations, its velocity peak inside the period, then the

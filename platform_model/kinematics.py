@@ -15,8 +15,8 @@ The anchor geometry is read from the compiled MuJoCo model (site positions at th
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from math import cos, sin, sqrt
 
 import mujoco
 import numpy as np
@@ -118,7 +118,7 @@ class RigKinematics:
         key = (z, roll, pitch)
         if derivatives and self._last is not None and self._last[0] == key:
             return self._last[1]
-        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        cr, sr, cp, sp = cos(roll), sin(roll), cos(pitch), sin(pitch)  # (by name: fewer lookups)
         out = []
         for (ax, ay, az), (dx, dy, dz) in self._legs_data:
             u = cr * ay - sr * az  # (Rx a)_y
@@ -128,7 +128,7 @@ class RigKinematics:
             lx = n + dx
             ly = u + dy
             lz = m + dz + z
-            length = math.sqrt(lx * lx + ly * ly + lz * lz)
+            length = sqrt(lx * lx + ly * ly + lz * lz)
             if not derivatives:
                 out.append((length,))
                 continue
