@@ -95,9 +95,9 @@ class RigKinematics:
         self.neutral_lengths = np.linalg.norm(geometry.top_anchors + offsets, axis=1)
         # Plain floats: the kinematics runs every control period on 3-vectors, where scalar
         # arithmetic is several times faster than numpy's per-call overhead.
+        # Per jack: top anchor (cockpit frame) and pivot - base anchor, one flat 6-tuple each.
         self._legs_data = [
-            (tuple(map(float, anchor)), tuple(map(float, offset)))
-            for anchor, offset in zip(geometry.top_anchors, offsets, strict=True)
+            tuple(map(float, (*anchor, *offset))) for anchor, offset in zip(geometry.top_anchors, offsets, strict=True)
         ]
         self._neutral = tuple(float(v) for v in self.neutral_lengths)
         self._last: tuple[tuple[float, float, float], list[tuple]] | None = None  # the last pass with derivatives
@@ -120,7 +120,7 @@ class RigKinematics:
             return self._last[1]
         cr, sr, cp, sp = cos(roll), sin(roll), cos(pitch), sin(pitch)  # (by name: fewer lookups)
         out = []
-        for (ax, ay, az), (dx, dy, dz) in self._legs_data:
+        for ax, ay, az, dx, dy, dz in self._legs_data:
             u = cr * ay - sr * az  # (Rx a)_y
             w = sr * ay + cr * az  # (Rx a)_z
             n = cp * ax + sp * w  # (Ry Rx a)_x

@@ -1,9 +1,11 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from platform_model.build import build_model
 from platform_model.checks import ConfigError
-from platform_model.envelope import EnvelopeConfig, SafetyEnvelope
+from platform_model.envelope import _BRAKING_SHARE, _JACK_CLEARANCE_M, EnvelopeConfig, SafetyEnvelope, _stop_speed
 from platform_model.kinematics import RigKinematics
 from platform_model.limits import TABLE_1
 from platform_model.workspace import WorkspaceClamp
@@ -65,6 +67,90 @@ def test_a_request_inside_the_envelope_passes_unchanged(clamp):
         assert not out.intervened.any()
         np.testing.assert_array_equal(out.pose, pose)
         np.testing.assert_array_equal(out.pose_rate, rate)
+
+
+unit = st.floats(-1.0, 1.0)
+
+
+near_one = st.one_of(unit, st.floats(0.993, 1.0), st.floats(-1.0, -0.993))  # at full speed the peak decides
+
+
+@settings(max_examples=300)
+@given(dof=st.sampled_from([0, 1, 5]), state=st.tuples(unit, near_one), request=st.tuples(unit, unit))
+def test_a_request_passes_exactly_when_its_hermite_curve_is_inside(clamp, dof, state, request):
+    """Item 1 against the curve itself, sampled (surge, sway and yaw: no jack in the way). The
+    envelope's state as the last period left it is set directly; cases within 1e-6 of a limit,
+    which sampling cannot decide, are skipped."""
+    env = make(clamp)
+    config = EnvelopeConfig()
+    bound, speed = config.position_fraction * TABLE_1.position[dof], TABLE_1.velocity[dof]
+    accel = config.acceleration_fraction * TABLE_1.acceleration[dof]
+    p, v = 1.01 * bound * state[0], speed * state[1]
+    step = 0.5 * accel * T * T  # requests around where the curve stays inside
+    g, r = p + v * T + 3 * step * request[0], v + 1.5 * accel * T * request[1]
+    env._pose[dof], env._rate[dof] = p, v
+    poses, rates = np.zeros((2, 6)), np.zeros((2, 6))
+    poses[:, dof], rates[:, dof] = (p, g), (v, r)
+    _, velocity, acceleration = curve(poses, rates, samples=2001)
+    brake = _BRAKING_SHARE * accel
+    stop = r * r / (2 * brake) + brake * T * T / 8 - (bound - abs(g))  # item 3 at the end (<= 0: it can stop)
+    margins = [
+        abs(g) / bound - 1,
+        abs(r) / speed - 1,
+        np.abs(velocity[:, dof]).max() / speed - 1,
+        np.abs(acceleration[:, dof]).max() / accel - 1,
+        stop / bound if r * g > 0 else -1.0,
+    ]
+    if min(abs(m) for m in margins) < 1e-6:
+        return
+    inside = max(margins) < 0
+    out = env.filter(poses[1], rates[1])
+    assert out.intervened[dof] != inside
+    if inside:
+        assert out.pose[dof] == g and out.pose_rate[dof] == r
+
+
+@settings(max_examples=300)
+@given(
+    pose=st.tuples(unit, unit, unit),
+    now=st.tuples(unit, unit, unit),
+    direction=st.tuples(unit, unit, unit),
+    jack=st.integers(0, 2),
+    toward=st.sampled_from([-1.0, 1.0]),
+    offset=st.sampled_from([-1e-9, -1e-12, 0.0, 0.999e-12, 1.001e-12, 1e-9]),
+)
+def test_the_jack_braking_binds_exactly_where_a_jack_cannot_stop(clamp, pose, now, direction, jack, toward, offset):
+    """Item 4's bind test (its sqrt-free screen included) against the stop speeds of item 3's
+    law, on heave/roll/pitch velocities that put one jack's rate a hair around its stop speed."""
+    env = make(clamp)
+    config = EnvelopeConfig()
+    start = np.zeros(6)
+    start[2:5] = 0.8 * np.array(pose) * TABLE_1.position[2:5]
+    env.reset(start)
+    if not clamp.within_strokes(start):
+        return
+    current = (0.3 * np.array(now) * TABLE_1.velocity[2:5]).tolist()
+    env._rate[2:5] = current  # the envelope's own velocity at the start of the period
+    jacks = clamp.kinematics.jack_states(*start[2:5])
+    brake = _BRAKING_SHARE * config.acceleration_fraction * TABLE_1.z.acceleration
+    stroke = config.position_fraction * clamp.half_stroke_m - _JACK_CLEARANCE_M
+
+    def rate_of(row, column):  # a jack's rate, summed in the envelope's order (plain floats)
+        return row[1] * column[0] + row[2] * column[1] + row[3] * column[2]
+
+    def stop_speeds(row):  # the jack's lowest and highest end rates that still stop (item 3's law)
+        e, rate_now = row[0], rate_of(row, current)
+        return -_stop_speed(stroke + e, -rate_now, brake, T), _stop_speed(stroke - e, rate_now, brake, T)
+
+    u = np.array(direction)
+    along = rate_of(jacks[jack], u)
+    if abs(along) < 1e-3:
+        return
+    low, high = stop_speeds(jacks[jack])
+    column = (u * ((high + offset) if toward > 0 else (low - offset)) / along).tolist()
+    bounds = [stop_speeds(row) for row in jacks]
+    binds = any(not lo - 1e-12 <= rate_of(j, column) <= hi + 1e-12 for j, (lo, hi) in zip(jacks, bounds, strict=True))
+    assert env._brake_jacks([0.0, 0.0, *column, 0.0]) == binds
 
 
 def test_a_step_request_is_approached_within_limits_without_overshoot(clamp):
