@@ -98,6 +98,7 @@ def _read_only(flags: list[bool]) -> np.ndarray:
 _INTERVENED = {passed: _read_only([not ok for ok in passed]) for passed in itertools.product((False, True), repeat=6)}
 """Per DOF pattern of passes, the ``intervened`` flags (shared read-only arrays: one dictionary
 lookup instead of building an array every period)."""
+_ALL_PASSED = (True,) * 6
 
 
 @dataclass(frozen=True)
@@ -341,8 +342,8 @@ class SafetyEnvelope:
         EnvelopeOutput
             The setpoint for the plant and the interventions.
         """
-        request = np.asarray(pose, dtype=float).tolist()
-        request_rate = np.asarray(pose_rate, dtype=float).tolist()
+        pose, pose_rate = np.asarray(pose, dtype=float), np.asarray(pose_rate, dtype=float)
+        request, request_rate = pose.tolist(), pose_rate.tolist()  # plain floats
         # the faults a request shows: too long on hold, or not finite
         if holding:
             self._holding += 1
@@ -355,10 +356,8 @@ class SafetyEnvelope:
         rate, passed = self._end_rates(request, request_rate)  # items 1 to 3
         column = rate[2:5]
         jacks_braked = self._brake_jacks(rate)  # item 4
-        if jacks_braked or not all(passed):
-            target = self._end_poses(request, rate, passed, column)
-        else:  # every DOF passed and the jacks left it alone: the request itself
-            target = request
+        through = not jacks_braked and all(passed)  # every DOF passed and the jacks left it alone
+        target = request if through else self._end_poses(request, rate, passed, column)
         jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
         (e0, _, _, _), (e1, _, _, _), (e2, _, _, _) = jacks  # extensions at the end pose (the next period's start)
         s = self._stroke
@@ -367,6 +366,8 @@ class SafetyEnvelope:
             target = self._scale_to_strokes(target, rate, passed)
             jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
         self._pose, self._rate, self._jacks = target, rate, jacks
+        if through and not stroke_clamped:  # the request itself (copies: cheaper than arrays from lists)
+            return EnvelopeOutput(pose.copy(), pose_rate.copy(), _INTERVENED[_ALL_PASSED], False, self._fault)
         limited = stroke_clamped or jacks_braked
         return EnvelopeOutput(np.array(target), np.array(rate), _INTERVENED[tuple(passed)], limited, self._fault)
 
@@ -390,18 +391,18 @@ class SafetyEnvelope:
             # the pass test written out, the cheapest rejections first: range and rate, the
             # Hermite curve's end accelerations, its velocity peak inside the period, then the
             # range braking (at b: the sampled stop needs up to 10 % more in its last steps)
-            if -bound <= g <= bound and -speed <= r <= speed:
+            if abs(g) <= bound and abs(r) <= speed:
                 d, w = g - p[i], v[i]
                 a0 = (6.0 * d - (4.0 * w + 2.0 * r) * t) / tt
-                if -accel <= a0 <= accel:
+                if abs(a0) <= accel:
                     a1 = (-6.0 * d + (2.0 * w + 4.0 * r) * t) / tt
                     if (
-                        -accel <= a1 <= accel
-                        and (a0 * a1 >= 0.0 or -speed <= w + 0.5 * a0 * (t * a0 / (a0 - a1)) <= speed)
+                        abs(a1) <= accel
+                        and (a0 * a1 >= 0.0 or abs(w + 0.5 * a0 * (t * a0 / (a0 - a1))) <= speed)
                         and (
                             r * r / two_brake + margin <= bound - g
                             if r > 0.0
-                            else r >= 0.0 or r * r / two_brake + margin <= bound + g
+                            else r == 0.0 or r * r / two_brake + margin <= bound + g
                         )
                     ):
                         continue
