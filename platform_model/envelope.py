@@ -90,6 +90,7 @@ def _stop_speed(room: float, v: float, brake: float, t: float) -> float:
 
 
 def _read_only(flags: list[bool]) -> np.ndarray:
+    """``flags`` as a bool array that cannot be written to (it is shared)."""
     out = np.array(flags)
     out.flags.writeable = False
     return out
@@ -98,7 +99,7 @@ def _read_only(flags: list[bool]) -> np.ndarray:
 _INTERVENED = {passed: _read_only([not ok for ok in passed]) for passed in itertools.product((False, True), repeat=6)}
 """Per DOF pattern of passes, the ``intervened`` flags (shared read-only arrays: one dictionary
 lookup instead of building an array every period)."""
-_ALL_PASSED = (True,) * 6
+_NO_INTERVENTION = _INTERVENED[(True,) * 6]
 
 
 @dataclass(frozen=True)
@@ -367,7 +368,7 @@ class SafetyEnvelope:
             jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
         self._pose, self._rate, self._jacks = target, rate, jacks
         if through and not stroke_clamped:  # the request itself (copies: cheaper than arrays from lists)
-            return EnvelopeOutput(pose.copy(), pose_rate.copy(), _INTERVENED[_ALL_PASSED], False, self._fault)
+            return EnvelopeOutput(pose.copy(), pose_rate.copy(), _NO_INTERVENTION, False, self._fault)
         limited = stroke_clamped or jacks_braked
         return EnvelopeOutput(np.array(target), np.array(rate), _INTERVENED[tuple(passed)], limited, self._fault)
 
