@@ -378,7 +378,7 @@ class SafetyEnvelope:
         braking (item 3)."""
         if self._fault is not None:  # toward neutral, to stop there, at a fraction of the limits
             share = self.config.return_fraction
-            rates = [self._approach(i, 0.0, 0.0, share * a, share * s) for i, (a, s, *_) in enumerate(self._dofs)]
+            rates = [self._approach(i, 0.0, 0.0, share * a, share * s) for i, (a, s, _, _, _) in enumerate(self._dofs)]
             return rates, [False] * 6
         t = self._period
         tt = t * t
