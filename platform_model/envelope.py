@@ -248,17 +248,16 @@ class SafetyEnvelope:
         self._fault = None
         self._holding = 0
 
-    def _range_speeds(self, i: int) -> tuple[float, float]:
-        """The lowest and highest end velocities of DOF ``i`` that can still stop inside its
-        range, braking at the full share of its acceleration limit (item 3)."""
-        bound, p, v = self._position[i], self._pose[i], self._rate[i]
-        brake = _BRAKING_SHARE * self._acceleration[i]
-        return -_stop_speed(bound + p, -v, brake, self._period), _stop_speed(bound - p, v, brake, self._period)
+    def _range_stop(self, i: int, side: float) -> float:
+        """The fastest end speed of DOF ``i`` toward the end of its range on ``side`` (+1 or -1)
+        that can still stop inside it, braking at the full share of its acceleration limit (item 3)."""
+        room = self._position[i] - side * self._pose[i]
+        return _stop_speed(room, side * self._rate[i], _BRAKING_SHARE * self._acceleration[i], self._period)
 
     def _feasible(self, i: int) -> tuple[float, float]:
         """The end velocities of DOF ``i`` that are feasible at all: acceleration limit,
         velocity limit and range braking at once."""
-        down, up = self._range_speeds(i)
+        down, up = -self._range_stop(i, -1.0), self._range_stop(i, 1.0)
         step, speed, v = self._acceleration[i] * self._period, self._velocity[i], self._rate[i]
         hi, lo = min(v + step, speed, up), max(v - step, -speed, down)
         return lo, hi
@@ -416,7 +415,6 @@ class SafetyEnvelope:
         """The end velocity of DOF ``i`` toward ``goal`` moving at ``goal_rate`` within ``accel``
         and ``speed`` (item 2), with the range braking (item 3)."""
         t, p, v = self._period, self._pose[i], self._rate[i]
-        down, up = self._range_speeds(i)
         # approach: the request's own speed plus K e, no faster than stops on the request
         # (conditional expressions, not min/max: the builtins cost ten times more here)
         # gap at the end of the period if it moved with the request: e = g - p - (v + r) T / 2;
@@ -430,7 +428,14 @@ class SafetyEnvelope:
         hi, lo = v + accel * t, v - accel * t
         want = hi if want > hi else lo if want < lo else want
         want = speed if want > speed else -speed if want < -speed else want
-        return up if want > up else down if want < down else want
+        # range braking: only the end it moves toward can bind (the stop speeds are >= 0)
+        if want > 0.0:
+            up = self._range_stop(i, 1.0)
+            return up if want > up else want
+        if want < 0.0:
+            down = -self._range_stop(i, -1.0)
+            return down if want < down else want
+        return want
 
     def _end_poses(
         self, request: list[float], rate: list[float], passed: list[bool], column: list[float]
