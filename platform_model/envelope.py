@@ -48,6 +48,7 @@ stroke braking keep the full acceleration. The reason is kept.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, replace
 from typing import NamedTuple
@@ -88,18 +89,17 @@ def _stop_speed(room: float, v: float, brake: float, t: float) -> float:
     return 0.5 * (-bt + math.sqrt(bt * bt + 4.0 * r))
 
 
-def _segment_within(p: float, v: float, goal: float, rate: float, accel: float, speed: float, t: float) -> bool:
-    """Whether the Hermite curve from ``(p, v)`` to ``(goal, rate)`` over ``t`` keeps its
-    acceleration within ``accel`` and its velocity within ``speed``."""
-    d = goal - p
-    a0 = (6.0 * d - (4.0 * v + 2.0 * rate) * t) / (t * t)
-    a1 = (-6.0 * d + (2.0 * v + 4.0 * rate) * t) / (t * t)
-    if not (-accel <= a0 <= accel and -accel <= a1 <= accel and -speed <= rate <= speed):
-        return False
-    if a0 * a1 < 0.0:  # the velocity peaks inside the period
-        peak = v + 0.5 * a0 * (t * a0 / (a0 - a1))
-        return -speed <= peak <= speed
-    return True
+def _read_only(flags: list[bool]) -> np.ndarray:
+    """``flags`` as a bool array that cannot be written to (it is shared)."""
+    out = np.array(flags)
+    out.flags.writeable = False
+    return out
+
+
+_INTERVENED = {passed: _read_only([not ok for ok in passed]) for passed in itertools.product((False, True), repeat=6)}
+"""Per DOF pattern of passes, the ``intervened`` flags (shared read-only arrays: one dictionary
+lookup instead of building an array every period)."""
+_NO_INTERVENTION = _INTERVENED[(True,) * 6]
 
 
 @dataclass(frozen=True)
@@ -163,7 +163,7 @@ class EnvelopeOutput(NamedTuple):
     pose_rate : numpy.ndarray
         Its time derivative, (6,) [m/s, rad/s].
     intervened : numpy.ndarray
-        Per DOF, whether the envelope changed the request, (6,) bool.
+        Per DOF, whether the envelope changed the request, (6,) bool (read-only).
     stroke_limited : bool
         Whether heave, roll and pitch were scaled back to the jack strokes.
     fault : str or None
@@ -212,6 +212,13 @@ class SafetyEnvelope:
             for a, v, p in zip(self._acceleration, self._velocity, self._position, strict=True)
         ]
         self._hold_steps = max(1, int(round(config.hold_fault_s / control_period_s)))
+        self._hold_reason = f"the cueing algorithm held its pose for {config.hold_fault_s} s (repeated solver failures)"
+        self._stroke = self._clamp.half_stroke_m
+        # the jack braking (item 4): b (heave's braking share), the stroke bound it aims at, and
+        # b T, 2 b and b T^2 / 8 for its screen
+        brake = _BRAKING_SHARE * self._acceleration[2]
+        stroke = self._stroke - _JACK_CLEARANCE_M
+        self._jack_braking = (brake, stroke, brake * t, 2.0 * brake, 0.125 * brake * t * t)
         self.reset(np.zeros(6))
 
     @property
@@ -241,22 +248,21 @@ class SafetyEnvelope:
         self._fault = None
         self._holding = 0
 
-    def _range_speeds(self, i: int) -> tuple[float, float]:
-        """The lowest and highest end velocities of DOF ``i`` that can still stop inside its
-        range, braking at the full share of its acceleration limit (item 3)."""
-        bound, p, v = self._position[i], self._pose[i], self._rate[i]
-        brake = _BRAKING_SHARE * self._acceleration[i]
-        return -_stop_speed(bound + p, -v, brake, self._period), _stop_speed(bound - p, v, brake, self._period)
+    def _range_stop(self, i: int, side: float) -> float:
+        """The fastest end speed of DOF ``i`` toward the end of its range on ``side`` (+1 or -1)
+        that can still stop inside it, braking at the full share of its acceleration limit (item 3)."""
+        room = self._position[i] - side * self._pose[i]
+        return _stop_speed(room, side * self._rate[i], _BRAKING_SHARE * self._acceleration[i], self._period)
 
     def _feasible(self, i: int) -> tuple[float, float]:
         """The end velocities of DOF ``i`` that are feasible at all: acceleration limit,
         velocity limit and range braking at once."""
-        down, up = self._range_speeds(i)
+        down, up = -self._range_stop(i, -1.0), self._range_stop(i, 1.0)
         step, speed, v = self._acceleration[i] * self._period, self._velocity[i], self._rate[i]
         hi, lo = min(v + step, speed, up), max(v - step, -speed, down)
         return lo, hi
 
-    def _brake_jacks(self, velocity: list[float], brake: float) -> bool:
+    def _brake_jacks(self, velocity: list[float]) -> bool:
         """Reduce the heave, roll and pitch end velocities (in place) so that every jack can
         still stop inside its stroke (the law of item 3 on its extension rate); return
         whether any had to be reduced.
@@ -266,10 +272,30 @@ class SafetyEnvelope:
         their own feasible interval (:meth:`_feasible`: acceleration and range braking): a
         DOF that reaches its interval is fixed there and the others take the rest.
         """
-        stroke, t = self._clamp.half_stroke_m - _JACK_CLEARANCE_M, self._period
+        brake, stroke, bt, two_brake, margin = self._jack_braking
+        t = self._period
         v = self._rate
         jacks = self._jacks  # at the current pose (kept from the end of the last period)
         vz, vr, vp = velocity[2], velocity[3], velocity[4]
+        # A screen without _stop_speed's square roots: a jack rate x > 0 toward a bound is at most
+        # the stop speed exactly when x (x + b T) <= 2 b (room - now T / 2 - b T^2 / 8) (the stop
+        # inequality of _stop_speed, monotone in x). It only lets the clear cases go; a jack near
+        # or past its bound takes the exact test below. Its rounding (~1e-16 relative) is far
+        # inside that test's 1e-12 tolerance for any rate below 1e3 m/s: it never clears a jack
+        # the exact test would bind.
+        v2, v3, v4 = v[2], v[3], v[4]
+        for e, dz, dr, dp in jacks:
+            rate = dz * vz + dr * vr + dp * vp
+            if rate > 0.0:
+                if rate * (rate + bt) <= two_brake * (stroke - e - 0.5 * (dz * v2 + dr * v3 + dp * v4) * t - margin):
+                    continue
+            elif rate == 0.0 or rate * (rate - bt) <= two_brake * (
+                stroke + e + 0.5 * (dz * v2 + dr * v3 + dp * v4) * t - margin
+            ):
+                continue
+            break
+        else:
+            return False
         up, down, bind = [], [], False
         for e, dz, dr, dp in jacks:
             now = dz * v[2] + dr * v[3] + dp * v[4]
@@ -316,78 +342,100 @@ class SafetyEnvelope:
         EnvelopeOutput
             The setpoint for the plant and the interventions.
         """
-        request = np.asarray(pose, dtype=float).tolist()
-        request_rate = np.asarray(pose_rate, dtype=float).tolist()
-        self._watch(request, request_rate, holding)
+        pose, pose_rate = np.asarray(pose, dtype=float), np.asarray(pose_rate, dtype=float)
+        request, request_rate = pose.tolist(), pose_rate.tolist()  # plain floats
+        # the faults a request shows: too long on hold, or not finite
+        if holding:
+            self._holding += 1
+            if self._holding >= self._hold_steps:
+                self.trip(self._hold_reason)
+        else:
+            self._holding = 0
+        if not math.isfinite(sum(request) + sum(request_rate)):  # inf - inf and nan give nan
+            self.trip("non-finite setpoint from the cueing algorithm")
         rate, passed = self._end_rates(request, request_rate)  # items 1 to 3
         column = rate[2:5]
-        jacks_braked = self._brake_jacks(rate, _BRAKING_SHARE * self._acceleration[2])  # item 4
-        target = self._end_poses(request, rate, passed, column)
+        jacks_braked = self._brake_jacks(rate)  # item 4
+        through = not jacks_braked and all(passed)  # every DOF passed and the jacks left it alone
+        target = request if through else self._end_poses(request, rate, passed, column)
         jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
-        (e0, *_), (e1, *_), (e2, *_) = jacks  # extensions at the end pose (the next period's start)
-        s = self._clamp.half_stroke_m
+        (e0, _, _, _), (e1, _, _, _), (e2, _, _, _) = jacks  # extensions at the end pose (the next period's start)
+        s = self._stroke
         stroke_clamped = not (-s <= e0 <= s and -s <= e1 <= s and -s <= e2 <= s)
         if stroke_clamped:  # item 5, the last resort
             target = self._scale_to_strokes(target, rate, passed)
             jacks = self._clamp.kinematics.jack_states(target[2], target[3], target[4])
         self._pose, self._rate, self._jacks = target, rate, jacks
-        intervened = [not ok for ok in passed]
+        if through and not stroke_clamped:  # the request itself (copies: cheaper than arrays from lists)
+            return EnvelopeOutput(pose.copy(), pose_rate.copy(), _NO_INTERVENTION, False, self._fault)
         limited = stroke_clamped or jacks_braked
-        return EnvelopeOutput(np.array(target), np.array(rate), np.array(intervened), limited, self._fault)
-
-    def _watch(self, request: list[float], request_rate: list[float], holding: bool) -> None:
-        """Latch the faults a request shows: too long on hold, or not finite."""
-        self._holding = self._holding + 1 if holding else 0
-        if self._holding >= self._hold_steps:
-            self.trip(f"the cueing algorithm held its pose for {self.config.hold_fault_s} s (repeated solver failures)")
-        if not math.isfinite(sum(request) + sum(request_rate)):  # inf - inf and nan give nan
-            self.trip("non-finite setpoint from the cueing algorithm")
+        return EnvelopeOutput(np.array(target), np.array(rate), _INTERVENED[tuple(passed)], limited, self._fault)
 
     def _end_rates(self, request: list[float], request_rate: list[float]) -> tuple[list[float], list[bool]]:
         """Per DOF, the end velocity of this period and whether the request passes unchanged:
         pass (item 1), else the approach (item 2; toward neutral after a fault), with the range
         braking (item 3)."""
+        if self._fault is not None:  # toward neutral, to stop there, at a fraction of the limits
+            share = self.config.return_fraction
+            rates = [self._approach(i, 0.0, 0.0, share * a, share * s) for i, (a, s, _, _, _) in enumerate(self._dofs)]
+            return rates, [False] * 6
         t = self._period
-        fault = self._fault is not None
-        share = self.config.return_fraction if fault else 1.0
+        tt = t * t
         p, v = self._pose, self._rate
-        v_new = [0.0] * 6
-        passed = [False] * 6
-        for i, (accel, speed, bound, two_brake, margin) in enumerate(self._dofs):
-            # (braking at b: the sampled stop needs up to 10 % more in its last steps)
-            if not fault:
-                g, r = request[i], request_rate[i]
-                room_up, room_down = bound - g, bound + g
-                if (
-                    -bound <= g <= bound
-                    and _segment_within(p[i], v[i], g, r, accel, speed, t)
-                    and (r <= 0.0 or r * r / two_brake + margin <= room_up)
-                    and (r >= 0.0 or r * r / two_brake + margin <= room_down)
-                ):
-                    passed[i] = True
-                    v_new[i] = r
-                    continue
-                goal = bound if g > bound else -bound if g < -bound else g
-                goal_rate = speed if r > speed else -speed if r < -speed else r
-            else:  # toward neutral, to stop there, at a fraction of the limits
-                goal, goal_rate = 0.0, 0.0
-                accel, speed = share * accel, share * speed
-            down, up = self._range_speeds(i)
-            # approach: the request's own speed plus K e, no faster than stops on the request
-            # (conditional expressions, not min/max: the builtins cost ten times more here)
-            # gap at the end of the period if it moved with the request: e = g - p - (v + r) T / 2;
-            # v_new - r = K (g - p_new) with p_new = p + (v + v_new) T / 2 gives K e / (1 + K T / 2)
-            gap = goal - p[i] - 0.5 * (v[i] + goal_rate) * t
-            b = _BRAKING_SHARE * accel
-            half = 0.5 * b * t
-            stop = -half + math.sqrt(half * half + 2.0 * b * (gap if gap > 0.0 else -gap))
-            closing = _APPROACH_GAIN * gap / (1.0 + 0.5 * _APPROACH_GAIN * t)
-            want = goal_rate + (closing if -stop <= closing <= stop else stop if closing > 0.0 else -stop)
-            hi, lo = v[i] + accel * t, v[i] - accel * t
-            want = hi if want > hi else lo if want < lo else want
-            want = speed if want > speed else -speed if want < -speed else want
-            v_new[i] = up if want > up else down if want < down else want
+        v_new = request_rate[:]  # a DOF that passes keeps the requested rate
+        passed = [True] * 6
+        dofs = self._dofs
+        for i in range(6):
+            accel, speed, bound, two_brake, margin = dofs[i]
+            g, r = request[i], request_rate[i]
+            # the pass test written out, the cheapest rejections first: range and rate, the
+            # Hermite curve's end accelerations, its velocity peak inside the period, then the
+            # range braking (at b: the sampled stop needs up to 10 % more in its last steps)
+            if abs(g) <= bound and abs(r) <= speed:
+                d, w = g - p[i], v[i]
+                a0 = (6.0 * d - (4.0 * w + 2.0 * r) * t) / tt
+                if abs(a0) <= accel:
+                    a1 = (-6.0 * d + (2.0 * w + 4.0 * r) * t) / tt
+                    if (
+                        abs(a1) <= accel
+                        and (a0 * a1 >= 0.0 or abs(w + 0.5 * a0 * (t * a0 / (a0 - a1))) <= speed)
+                        and (
+                            r * r / two_brake + margin <= bound - g
+                            if r > 0.0
+                            else r == 0.0 or r * r / two_brake + margin <= bound + g
+                        )
+                    ):
+                        continue
+            passed[i] = False
+            goal = bound if g > bound else -bound if g < -bound else g
+            v_new[i] = self._approach(i, goal, speed if r > speed else -speed if r < -speed else r, accel, speed)
         return v_new, passed
+
+    def _approach(self, i: int, goal: float, goal_rate: float, accel: float, speed: float) -> float:
+        """The end velocity of DOF ``i`` toward ``goal`` moving at ``goal_rate`` within ``accel``
+        and ``speed`` (item 2), with the range braking (item 3)."""
+        t, p, v = self._period, self._pose[i], self._rate[i]
+        # approach: the request's own speed plus K e, no faster than stops on the request
+        # (conditional expressions, not min/max: the builtins cost ten times more here)
+        # gap at the end of the period if it moved with the request: e = g - p - (v + r) T / 2;
+        # v_new - r = K (g - p_new) with p_new = p + (v + v_new) T / 2 gives K e / (1 + K T / 2)
+        gap = goal - p - 0.5 * (v + goal_rate) * t
+        b = _BRAKING_SHARE * accel
+        half = 0.5 * b * t
+        stop = -half + math.sqrt(half * half + 2.0 * b * (gap if gap > 0.0 else -gap))
+        closing = _APPROACH_GAIN * gap / (1.0 + 0.5 * _APPROACH_GAIN * t)
+        want = goal_rate + (closing if -stop <= closing <= stop else stop if closing > 0.0 else -stop)
+        hi, lo = v + accel * t, v - accel * t
+        want = hi if want > hi else lo if want < lo else want
+        want = speed if want > speed else -speed if want < -speed else want
+        # range braking: only the end it moves toward can bind (the stop speeds are >= 0)
+        if want > 0.0:
+            up = self._range_stop(i, 1.0)
+            return up if want > up else want
+        if want < 0.0:
+            down = -self._range_stop(i, -1.0)
+            return down if want < down else want
+        return want
 
     def _end_poses(
         self, request: list[float], rate: list[float], passed: list[bool], column: list[float]

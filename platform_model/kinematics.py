@@ -15,8 +15,8 @@ The anchor geometry is read from the compiled MuJoCo model (site positions at th
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from math import cos, sin, sqrt
 
 import mujoco
 import numpy as np
@@ -95,9 +95,9 @@ class RigKinematics:
         self.neutral_lengths = np.linalg.norm(geometry.top_anchors + offsets, axis=1)
         # Plain floats: the kinematics runs every control period on 3-vectors, where scalar
         # arithmetic is several times faster than numpy's per-call overhead.
+        # Per jack: top anchor (cockpit frame) and pivot - base anchor, one flat 6-tuple each.
         self._legs_data = [
-            (tuple(map(float, anchor)), tuple(map(float, offset)))
-            for anchor, offset in zip(geometry.top_anchors, offsets, strict=True)
+            tuple(map(float, (*anchor, *offset))) for anchor, offset in zip(geometry.top_anchors, offsets, strict=True)
         ]
         self._neutral = tuple(float(v) for v in self.neutral_lengths)
         self._last: tuple[tuple[float, float, float], list[tuple]] | None = None  # the last pass with derivatives
@@ -118,22 +118,24 @@ class RigKinematics:
         key = (z, roll, pitch)
         if derivatives and self._last is not None and self._last[0] == key:
             return self._last[1]
-        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        cr, sr, cp, sp = cos(roll), sin(roll), cos(pitch), sin(pitch)  # (by name: fewer lookups)
         out = []
-        for (ax, ay, az), (dx, dy, dz) in self._legs_data:
+        for ax, ay, az, dx, dy, dz in self._legs_data:
             u = cr * ay - sr * az  # (Rx a)_y
             w = sr * ay + cr * az  # (Rx a)_z
-            lx = cp * ax + sp * w + dx
+            n = cp * ax + sp * w  # (Ry Rx a)_x
+            m = cp * w - sp * ax  # (Ry Rx a)_z
+            lx = n + dx
             ly = u + dy
-            lz = -sp * ax + cp * w + dz + z
-            length = math.sqrt(lx * lx + ly * ly + lz * lz)
+            lz = m + dz + z
+            length = sqrt(lx * lx + ly * ly + lz * lz)
             if not derivatives:
                 out.append((length,))
                 continue
             # d(top)/d(roll) = Ry d(Rx)/d(roll) a = (sp u, -w, cp u),
-            # d(top)/d(pitch) = d(Ry)/d(pitch) Rx a = (-sp ax + cp w, 0, -cp ax - sp w)
+            # d(top)/d(pitch) = d(Ry)/d(pitch) Rx a = (m, 0, -n)
             d_roll = ((lx * sp + lz * cp) * u - ly * w) / length
-            d_pitch = (lx * (-sp * ax + cp * w) + lz * (-cp * ax - sp * w)) / length
+            d_pitch = (lx * m - lz * n) / length
             out.append((length, lz / length, d_roll, d_pitch))
         if derivatives:
             self._last = (key, out)
