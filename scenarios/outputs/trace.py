@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from operator import attrgetter
 from pathlib import Path
 
 import numpy as np
@@ -102,52 +103,40 @@ PLATFORM_PERCEIVED_COLUMNS = group("platform_perceived_", CHANNELS)
 _ACTUATOR_NAMES = tuple(a.removesuffix("_actuator") for a in ACTUATORS)
 _SCALARS = ("time_s", "solve_time_s", "solver_status", "solver_iterations")
 _FLAGS = ("envelope_stroke_limited", "envelope_fault", "plant_clamped")
-_GATHERED = (
-    [group(prefix, CHANNELS) for prefix in ("vehicle_", "target_", "target_perceived_")]
-    + [group("platform_", CHANNELS[:3]), group("platform_", CHANNELS[3:])]
-    + [group(prefix, DOF_NAMES) for prefix in ("cmd_", "pos_", "vel_", "acc_")]
-    + [group("act_", _ACTUATOR_NAMES), group("force_", _ACTUATOR_NAMES), group("envelope_", DOF_NAMES)]
-    + [np.array([COLUMN_INDEX[name] for name in _SCALARS + _FLAGS])]
+_VECTORS = (
+    (group("vehicle_", CHANNELS), "vehicle"),
+    (group("target_", CHANNELS), "reference.stimulus"),
+    (group("target_perceived_", CHANNELS), "reference.perceived"),
+    (group("platform_", CHANNELS[:3]), "state.eye_specific_force"),
+    (group("platform_", CHANNELS[3:]), "state.eye_angular_velocity"),
+    (group("cmd_", DOF_NAMES), "setpoint.pose"),
+    (group("pos_", DOF_NAMES), "state.pose"),
+    (group("vel_", DOF_NAMES), "state.pose_rate"),
+    (group("acc_", DOF_NAMES), "state.acceleration"),
+    (group("act_", _ACTUATOR_NAMES), "state.actuator_position"),
+    (group("force_", _ACTUATOR_NAMES), "state.actuator_force"),
+    (group("envelope_", DOF_NAMES), "setpoint.intervened"),
 )
-"""The column groups :func:`trace_rows` fills, in the order it gathers them."""
+"""The vector columns of a trace row: the column group and the :class:`StepRecord` field it holds."""
+_VECTOR_FIELDS = tuple((columns, attrgetter(field)) for columns, field in _VECTORS)
+_SCALAR_COLUMNS = np.array([COLUMN_INDEX[name] for name in _SCALARS + _FLAGS])
 
 
 def trace_rows(records: Sequence[StepRecord]) -> np.ndarray:
     """The trace rows of closed-loop steps on the MuJoCo plant, (len(records), len(COLUMNS)).
 
     Every column but ``platform_perceived_*`` (left unset), which needs the whole run's platform
-    signal (:class:`~cueing.vestibular.StreamingPerception`, per chunk). Column by column over a
-    batch of records: one gather per column group instead of one per step (the runner keeps a
-    chunk's records and turns them into rows together).
+    signal (:class:`~cueing.vestibular.StreamingPerception`, per chunk). Column group by column
+    group over a batch of records, not record by record (the runner keeps a few dozen steps'
+    records and turns them into rows together: one gather per group instead of one per step).
     """
     n = len(records)
-    states = [r.state for r in records]
-    setpoints = [r.setpoint for r in records]
-    references = [r.reference for r in records]
-
-    def stacked(vectors: list[np.ndarray]) -> np.ndarray:
-        return np.concatenate(vectors).reshape(n, -1)
-
-    groups = (
-        [r.vehicle for r in records],
-        [r.stimulus for r in references],
-        [r.perceived for r in references],
-        [s.eye_specific_force for s in states],
-        [s.eye_angular_velocity for s in states],
-        [s.pose for s in setpoints],
-        [s.pose for s in states],
-        [s.pose_rate for s in states],
-        [s.acceleration for s in states],
-        [s.actuator_position for s in states],
-        [s.actuator_force for s in states],
-        [s.intervened for s in setpoints],
-    )
     rows = np.empty((n, len(COLUMNS)))
-    for columns, vectors in zip(_GATHERED[:-1], groups, strict=True):
-        rows[:, columns] = stacked(vectors)
-    rows[:, _GATHERED[-1]] = [
+    for columns, field in _VECTOR_FIELDS:
+        rows[:, columns] = np.concatenate([field(r) for r in records]).reshape(n, -1)
+    rows[:, _SCALAR_COLUMNS] = [
         (r.time_s, c.solve_time_s, c.status, c.iterations, s.stroke_limited, s.fault is not None, r.clamp.clamped)
-        for r, c, s in zip(records, (r.command for r in records), setpoints, strict=True)
+        for r, c, s in ((r, r.command, r.setpoint) for r in records)
     ]
     return rows
 
