@@ -46,7 +46,7 @@ from platform_model.ideal import IdealPlant
 from platform_model.limits import ReferenceWorkspace
 from platform_model.reference_point import ReferencePoint
 from scenarios.algorithms import AlgorithmSpec
-from scenarios.apps.run import run_scenario
+from scenarios.apps.run import frozen_heap, run_scenario
 from scenarios.loop import ClosedLoop, build_loop, planning_workspace
 from scenarios.outputs.trace import read_column
 from scenarios.scenario import Scenario, load_scenario
@@ -102,16 +102,21 @@ def mpc_in_the_loop(backend: str, duration_s: float | None) -> dict:
     run: built by :func:`scenarios.loop.build_loop`, inside the envelope's limits)."""
     loop = build_loop(_lap(duration_s, "output.record=false", f"algorithm.mpc.backend={backend}"))
     loop.reset()
-    records = [loop.step() for _ in range(loop.steps)]
+    seconds, iterations = [], []
+    with frozen_heap():  # as a run drives the loop (scenarios.apps.run)
+        while not loop.done:
+            record = loop.step()
+            seconds.append(record.timing.algorithm_s)
+            iterations.append(record.command.iterations)
     qp = loop.algorithm.qp
     return {
         "backend": backend,
         "qp_variables": qp.n,
         "qp_rows": int(qp.rows.shape[0]),
         "qp_simple_bounds": qp.n,
-        "step": _stats([r.timing.algorithm_s for r in records]),
-        "iterations_median": float(np.median([r.command.iterations for r in records])),
-        "iterations_max": int(max(r.command.iterations for r in records)),
+        "step": _stats(seconds),
+        "iterations_median": float(np.median(iterations)),
+        "iterations_max": int(max(iterations)),
     }
 
 
