@@ -102,13 +102,13 @@ class PiqpDense:
         # on the default lap the scaling took PIQP from 9 to 14 iterations (1.16 -> 1.76 ms).
         self._solver.settings.preconditioner_iter = 0
         self._ready = False
-        self._n = 0
 
     def setup(self, hessian: np.ndarray, rows: np.ndarray, x_lower: np.ndarray, x_upper: np.ndarray) -> None:
+        # PIQP is set up at the first solve, with that solve's vectors: it sorts out the rows with an
+        # infinite side at set-up, so placeholder bounds would not do
         self._hessian = np.asfortranarray(hessian)
         self._rows = np.asfortranarray(rows)
         self._x_lower, self._x_upper = np.array(x_lower, dtype=float), np.array(x_upper, dtype=float)
-        self._n = hessian.shape[0]
         self._ready = False
 
     def solve(self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> QPSolution:
@@ -180,11 +180,19 @@ class DaqpActiveSet:
         lower = np.empty_like(upper)
         upper[:n] = np.minimum(x_upper, _DAQP_INF)
         lower[:n] = np.maximum(x_lower, -_DAQP_INF)
+        upper[n:], lower[n:] = _DAQP_INF, -_DAQP_INF  # the rows' placeholders until the first solve's
         digest = hashlib.blake2b(b"".join(a.tobytes() for a in (hessian, rows, upper[:n], lower[:n]))).digest()
         if digest not in self._problems:
             if len(self._problems) >= self._cached:
                 del self._problems[next(iter(self._problems))]  # the oldest
-            self._problems[digest] = _DaqpProblem(hessian, rows, n, upper, lower)
+            # set up here, not at the first solve: every solve is then an update and a solve alike
+            # (the first one too: it is timed against the MPC's budget)
+            problem = _DaqpProblem(self._daqp.Model(), n, hessian, rows, np.zeros(n), upper, lower)
+            problem.model.settings = self._settings
+            flag, _ = problem.model.setup(hessian, problem.f, rows, upper, lower)
+            if flag < 0:
+                raise ValueError(f"DAQP could not set up the QP (exit flag {flag}); is H positive definite?")
+            self._problems[digest] = problem
         self._problem = self._problems[digest]
 
     def solve(self, f: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> QPSolution:
@@ -193,14 +201,7 @@ class DaqpActiveSet:
         np.minimum(upper, _DAQP_INF, out=problem.upper[n:])
         np.maximum(lower, -_DAQP_INF, out=problem.lower[n:])
         start = time.perf_counter()
-        if problem.model is None:
-            problem.model = self._daqp.Model()
-            problem.model.settings = self._settings
-            flag, _ = problem.model.setup(problem.hessian, f, problem.rows, problem.upper, problem.lower)
-            if flag < 0:
-                raise ValueError(f"DAQP could not set up the QP (exit flag {flag}); is H positive definite?")
-        else:
-            problem.model.update(f=f, bupper=problem.upper, blower=problem.lower)
+        problem.model.update(f=f, bupper=problem.upper, blower=problem.lower)
         x, _, exitflag, info = problem.model.solve()
         elapsed = time.perf_counter() - start
         if exitflag > 0:
@@ -217,14 +218,16 @@ class DaqpActiveSet:
 
 @dataclass
 class _DaqpProblem:
-    """One set-up DAQP problem: its matrices, bound vectors and (after the first solve) its model."""
+    """One set-up DAQP problem: its model (factorisation, working set) and the arrays it was given
+    (kept alive with it: the model may point into them)."""
 
+    model: object
+    n: int
     hessian: np.ndarray
     rows: np.ndarray
-    n: int
+    f: np.ndarray
     upper: np.ndarray
     lower: np.ndarray
-    model: object | None = None
 
 
 BACKENDS: dict[str, type] = {"piqp": PiqpDense, "daqp": DaqpActiveSet}

@@ -133,8 +133,11 @@ def test_a_slow_solver_over_its_budget_falls_back_and_recovers(faulty_solver, tm
     t = table(result)
     status = t.column("solver_status").to_numpy()
     late = t.column("solve_time_s").to_numpy() > 0.01
-    # every 4th solve is made late; on a loaded machine an ordinary solve may be late too
+    # every 4th solve is made late; on a loaded machine an ordinary solve may be late too, and
+    # one before the first good plan then holds (there is no plan to fall back on)
     assert late.sum() >= result.metrics.steps // 4
-    assert np.all(status[late] == StepStatus.FALLBACK)
+    first_plan = int(np.argmax(status == StepStatus.OK))
+    assert np.all(late[:first_plan]) and np.all(status[:first_plan] == StepStatus.HOLD)
+    assert np.all(status[first_plan:][late[first_plan:]] == StepStatus.FALLBACK)
     assert np.all(status[~late] == StepStatus.OK)  # every solve in time is used
     assert result.metrics.solver.max_s > 0.012 and result.metrics.fault is None
