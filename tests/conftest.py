@@ -92,8 +92,10 @@ class PlainMpc(MpcCueing):
     """
 
     def _qp_vectors(self, reference):
-        lin, x, u_prev = self._lin, self._x, self._u_prev
-        x_aug = np.concatenate([lin.back_state @ x + lin.back_input @ u_prev, lin.model.c @ x + lin.model.d @ u_prev])
+        model, x, u_prev = self.model, self._x, self._u_prev
+        # Wang's increment: the step from the state that, driven by u(k-1), led to x
+        dx = x - np.linalg.solve(model.a, x - model.b @ u_prev)
+        x_aug = np.concatenate([dx, model.c @ x + model.d @ u_prev])
         return (self.qp.linear_term(x_aug, u_prev, reference), *self.qp.row_bounds(x_aug, u_prev))
 
     def _advance(self):

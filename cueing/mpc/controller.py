@@ -100,8 +100,6 @@ class _Linearisation:
     model: PerceptionModel
     prediction: Prediction
     qp: CondensedQP
-    back_state: np.ndarray
-    back_input: np.ndarray
     augment: np.ndarray
     vectors: np.ndarray
     advance: np.ndarray
@@ -194,7 +192,7 @@ class MpcCueing:
         advance[12 : 12 + nx, :-12] = x_next
         advance[12 + nx :, :-12] = u_now
         return _Linearisation(
-            yaw, model, pred, qp, back_state, back_input, augment,
+            yaw, model, pred, qp, augment,
             vectors=vectors,
             advance=advance,
             propagate=np.hstack([model.a, model.b]),  # x(k+1) = [A B] [x; u(k)]
@@ -363,8 +361,7 @@ class MpcCueing:
             out, status = self._follow_plan(self._plan_age), StepStatus.FALLBACK
         if out is None:  # no plan left: hold the last pose; the model stands still there
             status = StepStatus.HOLD
-            out = np.concatenate((self._last_command[:6], np.zeros(6), self._lin.propagate[:, : self.model.n_states]
-                                  @ self._x, np.zeros(6)))
+            out = np.concatenate((self._last_command[:6], np.zeros(6), self.model.a @ self._x, np.zeros(6)))
         self._state[:] = out[12:]  # x(k+1), u(k): the model driven by what was applied
         self._last_command = command = out[:12]
         if status == StepStatus.HOLD:
